@@ -49,8 +49,15 @@ from typing import Any
 
 import numpy as np
 import torch
+from scipy.linalg.lapack import dpotrf, dtrtri
 
-from .errors import InvalidParameterError, check_finite_array, check_int, check_positive
+from .errors import (
+    DefectError,
+    InvalidParameterError,
+    check_finite_array,
+    check_int,
+    check_positive,
+)
 
 __all__ = [
     "DNN",
@@ -133,27 +140,35 @@ def soft_saturation(y: Any, cap: float) -> Any:
     squared = (
         (y * y).sum(-1, keepdims=True) if isinstance(y, np.ndarray) else (y * y).sum(-1, True)
     )
-    scale = 1.0 / (1.0 + squared / (cap * cap)) ** 0.5
-    return y * scale
+    return y * (1.0 + squared / (cap * cap)) ** -0.5
 
 
 def _affine(W: Any, b: Any, h: Any) -> Any:
-    """:math:`W h + b` for one input (torch: one fused call), a batch (rows of ``h``), or one
-    input per copy of the weights (``W`` of shape ``(n, rows, cols)``, ``h`` of ``(n, cols)``)."""
+    """:math:`W h + b` on column vectors: ``h`` of shape ``(..., cols, 1)``, ``b`` of
+    ``(..., rows, 1)``. In torch one fused call for one input (``addmm``) and for one input
+    per copy of the weights (``W`` of shape ``(n, rows, cols)``: ``baddbmm``)."""
     if isinstance(h, torch.Tensor):
         if W.ndim == 3:
-            return torch.baddbmm(b.unsqueeze(-1), W, h.unsqueeze(-1)).squeeze(-1)
-        if h.ndim == 1:
-            return torch.addmv(b, W, h)
-    return h @ W.T + b
+            return torch.baddbmm(b, W, h)
+        if h.ndim == 2:
+            return torch.addmm(b, W, h)
+    return W @ h + b
 
 
 def _forward(params: Sequence[Any], s: Any, blocks: int, cap: float, tanh: Callable) -> Any:
-    """The network on scaled inputs ``s`` (shape ``(..., n_in)``), numpy or torch alike."""
-    h = tanh(_affine(params[0], params[1], s))
+    """The network on scaled inputs ``s`` (shape ``(..., n_in)``), numpy or torch alike.
+
+    ``params`` are the layers in column form (biases of shape ``(rows, 1)``), so that every
+    affine map is one matrix product on the column ``s[..., None]``."""
+    h = tanh(_affine(params[0], params[1], s[..., None]))
     for k in range(blocks):
         h = h + tanh(_affine(params[2 + 2 * k], params[3 + 2 * k], h))
-    return soft_saturation(_affine(params[-2], params[-1], h), cap)
+    return soft_saturation(_affine(params[-2], params[-1], h)[..., 0], cap)
+
+
+def _column_shape(shape: tuple[int, ...]) -> tuple[int, ...]:
+    """A layer's shape in column form: a bias ``(rows,)`` becomes ``(rows, 1)``."""
+    return shape if len(shape) == 2 else (shape[0], 1)
 
 
 class DNN:
@@ -214,13 +229,27 @@ class DNN:
         # theta holds the values; the layers are views of it that autograd treats as leaves
         # (they share its memory, so an in-place update of theta is seen by every layer)
         self.theta = values.clone()
-        self._views: list[torch.Tensor] = []
-        start = 0
-        for s in shape.layer_shapes():
-            size = math.prod(s)
-            self._views.append(self.theta[start : start + size].view(s).requires_grad_(True))
-            start += size
+        self._views = self._layer_views(self.theta)
+        for view in self._views:
+            view.requires_grad_(True)
         self._np_views = [v.detach().numpy() for v in self._views]
+        # value_and_jacobian's n_out copies of the weights: one (n_out, p) buffer refreshed
+        # from theta by one copy per call; its layer views are the leaves of that graph
+        n = shape.n_out
+        self._copies = torch.empty(n, shape.n_params, dtype=DTYPE)
+        self._copy_views = self._layer_views(self._copies)
+        for view in self._copy_views:
+            view.requires_grad_(True)
+        self._identity = torch.eye(n, dtype=DTYPE)
+
+    def _layer_views(self, flat: torch.Tensor) -> list[torch.Tensor]:
+        """Views of the last axis of ``flat`` (``(p,)`` or ``(n, p)``) as the layers."""
+        views, start = [], 0
+        for s in self.shape.layer_shapes():
+            size = math.prod(s)
+            views.append(flat[..., start : start + size].view(*flat.shape[:-1], *_column_shape(s)))
+            start += size
+        return views
 
     @staticmethod
     def he_init(shape: NetworkShape, seed: int) -> np.ndarray:
@@ -304,9 +333,10 @@ class DNN:
         r""":math:`\Phi(x, \theta)` and :math:`\Phi'(x, \theta) = \partial\Phi/\partial\theta`.
 
         One forward and one reverse pass of torch's autograd give all ``n_out`` rows: the
-        network is evaluated on ``n_out`` copies of its weights (leaves of the graph), output
-        :math:`i` of copy :math:`i` is summed, and the gradient with respect to copy
-        :math:`i` is row :math:`i` of :math:`\Phi'`. (A loop with one reverse pass per
+        network is evaluated on ``n_out`` copies of its weights (the leaves of the graph,
+        refreshed from ``theta`` at each call), and the vector-Jacobian product with the
+        identity (output :math:`i` of copy :math:`i`) gives, as the gradient with respect to
+        copy :math:`i`, row :math:`i` of :math:`\Phi'`. (A loop with one reverse pass per
         output gives the same rows, more slowly; ``make bench`` compares the two.)
 
         Parameters
@@ -319,13 +349,14 @@ class DNN:
         phi : numpy.ndarray, shape (n_out,)
             :math:`\Phi`.
         jacobian : torch.Tensor, shape (n_out, p)
-            :math:`\Phi'`, float64.
+            :math:`\Phi'`, float64 (a new tensor at each call).
         """
         n = self.shape.n_out
-        point = torch.as_tensor(np.asarray(x, dtype=float), dtype=DTYPE) / self.input_scale
-        copies = [v.detach().expand(n, *v.shape).clone().requires_grad_(True) for v in self._views]
-        y = _forward(copies, point.expand(n, -1), self.shape.blocks, self.cap, torch.tanh)
-        grads = torch.autograd.grad(y.diagonal().sum(), copies)
+        with torch.no_grad():
+            self._copies.copy_(self.theta.expand(n, -1))
+        point = torch.from_numpy(np.asarray(x, dtype=float) / self.input_scale).expand(n, -1)
+        y = _forward(self._copy_views, point, self.shape.blocks, self.cap, torch.tanh)
+        grads = torch.autograd.grad(y, self._copy_views, grad_outputs=self._identity)
         jacobian = torch.cat([g.reshape(n, -1) for g in grads], dim=1)
         return y[0].detach().numpy(), jacobian
 
@@ -603,6 +634,67 @@ class EstimatorBound:
         return h * lipschitz * speed / (1.0 - a)
 
 
+def _small_factors(
+    small: np.ndarray, shift: float, residual: Any, decay: float
+) -> tuple[np.ndarray, np.ndarray]:
+    r"""The small algebra of one :class:`LeastSquaresAdaptation` step (:math:`n` outputs).
+
+    With ``small`` :math:`= [J; \theta]\,\Gamma\,[J; \theta]^\top` (its first ``n`` rows
+    and columns are :math:`J K`, its last column holds :math:`J\Gamma\theta`), the matrix
+    :math:`S = J K + \text{shift}\,I` is factored as :math:`L L^\top`. The step needs
+    :math:`V^\top = L^{-1} K^\top` (so that :math:`V V^\top = K S^{-1} K^\top`) and, since
+    :math:`K S^{-1} = V L^{-1}` and :math:`\Gamma_+\theta = (\Gamma\theta - V V^\top\theta)
+    /\lambda` with :math:`V^\top\theta = L^{-1} J\Gamma\theta`,
+
+    .. math::
+
+        K S^{-1} r - \Delta t\,k_\theta\,\Gamma_+\theta
+        = V\,L^{-1}\big(r + c\,J\Gamma\theta\big) - c\,\Gamma\theta,
+        \qquad c = \Delta t\,k_\theta/\lambda.
+
+    Both are linear in the rows :math:`[K^\top; (\Gamma\theta)^\top]`, which are computed
+    once: this returns the matrix ``mix`` that maps them to
+    :math:`[V^\top; (\Gamma\theta)^\top]`, and the weights of the right-hand side on
+    :math:`[V^\top; (\Gamma\theta)^\top]`. Everything here is :math:`(n+1) \times (n+1)`.
+
+    Parameters
+    ----------
+    small : numpy.ndarray, shape (n + 1, n + 1)
+        :math:`[J; \theta]\,\Gamma\,[J; \theta]^\top`.
+    shift : float
+        :math:`\lambda / \Delta t > 0`.
+    residual : array_like, shape (n,)
+        :math:`r`.
+    decay : float
+        :math:`c = \Delta t\,k_\theta/\lambda \ge 0`.
+
+    Returns
+    -------
+    mix : numpy.ndarray, shape (n + 1, n + 1)
+        :math:`\operatorname{diag}(L^{-1}, 1)`.
+    weights : numpy.ndarray, shape (n + 1,)
+        :math:`[L^{-1}(r + c\,J\Gamma\theta);\ -c]`.
+
+    Raises
+    ------
+    DefectError
+        If :math:`S` is not positive definite (then :math:`\Gamma` was not).
+    """
+    n = small.shape[0] - 1
+    S = small[:n, :n] + shift * np.eye(n)
+    L, info = dpotrf(S, lower=1)  # LAPACK directly: these matrices are tiny, so calls dominate
+    if info == 0:
+        L_inv, info = dtrtri(L, lower=1)
+    if info != 0:
+        raise DefectError(f"the gain matrix Gamma is not positive definite: S = {S.tolist()}")
+    mix = np.eye(n + 1)
+    mix[:n, :n] = L_inv
+    weights = np.empty(n + 1)
+    weights[:n] = L_inv @ (np.asarray(residual, dtype=float) + decay * small[:n, n])
+    weights[n] = -decay
+    return mix, weights
+
+
 class LeastSquaresAdaptation:
     r"""The least-squares law for :math:`\hat\theta` with the gain matrix :math:`\Gamma`.
 
@@ -710,28 +802,32 @@ class LeastSquaresAdaptation:
             :math:`r = \\hat f - \\Phi(x, \\hat\\theta)`.
         dt : float
             Control step (s); :math:`\\beta_0\\Delta t < 1`.
+
+        Notes
+        -----
+        The work of size :math:`p` is four torch products: :math:`[J; \\theta]\\Gamma` (the
+        one pass that reads :math:`\\Gamma`), its product with :math:`[J; \\theta]^\\top`,
+        the map to :math:`[V^\\top; (\\Gamma\\theta)^\\top]`, and the rank-:math:`n` update
+        of :math:`\\Gamma` (the one pass that writes it), plus one matrix-vector product for
+        :math:`\\hat\\theta`. The :math:`(n+1) \\times (n+1)` algebra between them
+        (``_small_factors``) calls LAPACK directly: at these sizes the cost of a step is
+        the number of calls, not arithmetic (``make bench`` times the parts).
         """
         lam = 1.0 - self.forgetting() * dt
-        r = torch.as_tensor(np.asarray(residual, dtype=float), dtype=DTYPE)
         n = jacobian.shape[0]
         with torch.no_grad():
-            # one pass over Gamma for both K = Gamma J^T and Gamma theta
-            both = self.Gamma @ torch.cat([jacobian, theta.detach()[None]]).T  # (p, n + 1)
-            K, Gt = both[:, :n], both[:, n]
-            S = (lam / dt) * torch.eye(n, dtype=DTYPE) + jacobian @ K
-            L = torch.linalg.cholesky(S)  # S = L L^T
-            V = torch.linalg.solve_triangular(L, K.T, upper=False).T  # V V^T = K S^-1 K^T
+            rows = torch.cat([jacobian, theta.detach()[None]])  # [J; theta], (n + 1, p)
+            # [K^T; (Gamma theta)^T] in one pass over Gamma (it is symmetric)
+            both = rows @ self.Gamma
+            small = (both @ rows.T).numpy()  # [[J K, J Gamma theta], [., theta^T Gamma theta]]
+            mix, weights = _small_factors(small, lam / dt, residual, dt * self.k_theta / lam)
+            Z = torch.from_numpy(mix) @ both  # [V^T; (Gamma theta)^T] with V V^T = K S^-1 K^T
             # Gamma_+ = (Gamma - V V^T) / lam in one pass: positive definite, symmetric to rounding
-            self.Gamma.addmm_(V, V.T, beta=1.0 / lam, alpha=-1.0 / lam)
+            self.Gamma.addmm_(Z[:n].T, Z[:n], beta=1.0 / lam, alpha=-1.0 / lam)
             self.gamma_bound = min(self.kappa0, self.gamma_bound / lam)
-            w = torch.linalg.solve_triangular(L, r[:, None], upper=False)[:, 0]
-            new = theta + V @ w  # K S^-1 r = dt Gamma_+ J^T r
-            if self.k_theta > 0.0:  # Gamma_+ theta = (Gamma theta - V V^T theta) / lam
-                new = new - (dt * self.k_theta / lam) * (Gt - V @ (V.T @ theta))
-            norm = float(torch.linalg.vector_norm(new))
-            if norm > self.theta_max:
-                new = new * (self.theta_max / norm)
-            theta.copy_(new)
+            # theta + K S^-1 r - dt k_theta Gamma_+ theta, one product with [V^T; (Gamma theta)^T]
+            theta.addmv_(Z.T, torch.from_numpy(weights))
+        self.project(theta)
 
     def project(self, theta: torch.Tensor) -> None:
         """Project ``theta`` onto the ball :math:`\\|\\theta\\| \\le \\bar\\theta` in place.

@@ -20,7 +20,7 @@ from cbfdocs.adaptive_cbf import (
 )
 from cbfdocs.cli import main, run_demo
 from cbfdocs.drifts import GaussianBumps, RiverDrift, TeacherDrift, VortexDrift
-from cbfdocs.errors import InvalidParameterError
+from cbfdocs.errors import DefectError, InvalidParameterError
 from cbfdocs.interactive import PlayWindow
 from cbfdocs.learning import (
     DNN,
@@ -96,6 +96,21 @@ def test_he_initialisation_is_seeded_and_has_the_he_variance():
     assert np.all(net._np_views[1] == 0.0)  # biases start at zero
 
 
+def test_jacobian_follows_the_parameters_and_is_never_overwritten_by_the_next_call():
+    """The Jacobian's weight copies are kept between calls: each call must refresh them."""
+    net = DNN(NetworkShape(2, 2, 8, 1), seed=2)
+    x, y = np.array([1.0, -2.0]), np.array([-3.0, 0.5])
+    first = net.value_and_jacobian(x)[1]
+    kept = first.clone()
+    net.set_parameters(net.parameters() * 0.7 + 0.1)
+    phi, moved = net.value_and_jacobian(x)
+    np.testing.assert_allclose(moved.numpy(), finite_difference_jacobian(net, x), atol=1e-8)
+    np.testing.assert_allclose(phi, net.value(x), rtol=1e-14, atol=1e-15)
+    assert not np.allclose(moved.numpy(), kept.numpy())
+    net.value_and_jacobian(y)
+    assert torch.equal(first, kept)  # a returned Jacobian is the caller's
+
+
 def test_setting_parameters_updates_both_paths_in_place():
     net = DNN(NetworkShape(2, 2, 8, 1), seed=1)
     x = np.array([1.0, 2.0])
@@ -157,21 +172,33 @@ def random_data(rng, p, n=2):
     return torch.as_tensor(rng.normal(size=(n, p))), rng.normal(size=n)
 
 
-def test_riccati_step_equals_the_inverse_form():
+@pytest.mark.parametrize(("n", "k_theta"), [(2, 0.0), (2, 0.3), (1, 0.3), (3, 0.1)])
+def test_riccati_step_equals_the_inverse_form(n, k_theta):
     rng = np.random.default_rng(0)
     p, dt = 30, 0.05
-    law = LeastSquaresAdaptation(p, 2.0, 50.0, 1.0, 0.0, 1e6)
-    theta = torch.zeros(p, dtype=torch.float64)
+    law = LeastSquaresAdaptation(p, 2.0, 50.0, 1.0, k_theta, 1e6)
+    theta = torch.as_tensor(rng.normal(size=p))
     for _ in range(20):
-        J, r = random_data(rng, p)
+        J, r = random_data(rng, p, n)
         inv_before = np.linalg.inv(law.Gamma.numpy())
         lam = 1.0 - law.forgetting() * dt
         theta_before = theta.clone().numpy()
         law.step(theta, J, r, dt)
         expected = np.linalg.inv(lam * inv_before + dt * J.numpy().T @ J.numpy())
         np.testing.assert_allclose(law.Gamma.numpy(), expected, rtol=1e-9, atol=1e-12)
-        step = dt * expected @ J.numpy().T @ r  # the data term with the updated gain
+        # the data term and the weight decay, both with the updated gain
+        step = dt * expected @ (J.numpy().T @ r - k_theta * theta_before)
         np.testing.assert_allclose(theta.numpy() - theta_before, step, rtol=1e-9, atol=1e-12)
+
+
+def test_a_gain_that_lost_positive_definiteness_is_a_defect_not_a_wrong_step():
+    law = LeastSquaresAdaptation(4, 1.0, 10.0, 0.0, 0.0, 10.0)
+    law.Gamma.mul_(-1.0)  # only a bug can do this: the step keeps Gamma positive definite
+    theta = torch.zeros(4, dtype=torch.float64)
+    J = torch.eye(4, dtype=torch.float64)[:2] * 10.0
+    with pytest.raises(DefectError, match="Gamma is not positive definite"):
+        law.step(theta, J, np.ones(2), 0.1)
+    assert torch.all(theta == 0.0)  # nothing was changed
 
 
 def test_gamma_stays_symmetric_positive_definite_and_below_kappa0_over_a_long_run():
