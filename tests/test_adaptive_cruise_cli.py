@@ -10,12 +10,12 @@ import shlex
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from matplotlib.backend_bases import MouseEvent
+from windows import mouse, open_window
 
 from cbfdocs.cli import main, run_config
 from cbfdocs.interactive import PlayWindow
 from cbfdocs.params import describe
-from cbfdocs.scenarios import DEMOS, get_demo
+from cbfdocs.scenarios import DEMOS
 from cbfdocs.scenarios.adaptive_cruise import MIN_GAP, AdaptiveCruise, AdaptiveCruiseConfig
 from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
@@ -207,17 +207,8 @@ def test_registered_with_sliders_and_a_filter_selector():
 
 @pytest.fixture
 def window():
-    spec = get_demo(NAME)
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    yield win
-    plt.close(fig)
-
-
-def mouse(win: PlayWindow, name: str, x: float, y: float) -> None:
-    px, py = win.ax.transData.transform((x, y))
-    event = MouseEvent(name, win.fig.canvas, px, py, button=1)
-    win.fig.canvas.callbacks.process(name, event)
+    with open_window(NAME, dpi=50) as win:
+        yield win
 
 
 def readout(win: PlayWindow, name: str) -> str:
@@ -312,10 +303,8 @@ def test_dragging_the_lead_car_moves_it_and_the_controls_set_the_knobs(window):
 
 
 def test_readouts_fit_the_window_at_its_default_size():
-    spec = get_demo(NAME)
-    fig = plt.figure(figsize=(11, 6.5))
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    try:
+    with open_window(NAME, dpi=None) as win:
+        fig = win.fig
         renderer = fig.canvas.get_renderer()
         names = win.readout_labels.get_window_extent(renderer)
         radio = win.selectors["filter"].ax.get_window_extent(renderer)
@@ -324,8 +313,6 @@ def test_readouts_fit_the_window_at_its_default_size():
             values = win.readout.get_window_extent(renderer)
             assert values.x1 <= fig.bbox.width and values.x0 >= names.x1
             assert min(values.y0, names.y0) > radio.y1 + 10  # above the selector and its title
-    finally:
-        plt.close(fig)
 
 
 # ------------------------------------------------------------------------- live edits, sweep

@@ -5,11 +5,11 @@ from __future__ import annotations
 import dataclasses
 import json
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 import torch
 from layouts import random_obstacles, random_point
+from windows import open_window
 
 from cbfdocs.adaptive_cbf import (
     hold_steps,
@@ -21,7 +21,6 @@ from cbfdocs.adaptive_cbf import (
 from cbfdocs.cli import main, run_demo
 from cbfdocs.drifts import GaussianBumps, RiverDrift, TeacherDrift, VortexDrift
 from cbfdocs.errors import DefectError, InvalidParameterError
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.learning import (
     DNN,
     DerivativeEstimator,
@@ -33,7 +32,6 @@ from cbfdocs.learning import (
     soft_saturation,
 )
 from cbfdocs.params import apply_overrides, config_to_dict
-from cbfdocs.scenarios import get_demo
 from cbfdocs.scenarios.adaptive_dnn import AdaptiveDNNConfig, AdaptiveDNNScenario
 from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
@@ -570,10 +568,7 @@ def test_run_demo_matches_the_scenario():
 
 
 def test_window_buttons_readouts_and_overlay():
-    spec = get_demo("adaptive-dnn")
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("adaptive-dnn", dpi=50) as window:
         window.advance(3)
         text = window.readout_text()
         assert "CBF status" in text and "DNN parameters" in text and "p = 354" in text
@@ -592,8 +587,6 @@ def test_window_buttons_readouts_and_overlay():
         assert window.buttons["river"].label.get_text() == "river: off"
         window.sliders["gain0"].set_val(5.0)
         assert window.scenario.adaptation.gamma_bound == 5.0
-    finally:
-        plt.close(fig)
 
 
 # ------------------------------------------------------------------------------- cruise control

@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+from windows import open_window
 
 from cbfdocs.cli import main
 from cbfdocs.connectivity import (
@@ -355,15 +356,7 @@ def test_scalar_filter_is_a_qp_with_the_same_collision_rows() -> None:
 
 
 def test_window_shows_lambda2_and_edges_and_takes_sliders_and_drags() -> None:
-    import matplotlib.pyplot as plt
-
-    from cbfdocs.interactive import PlayWindow
-    from cbfdocs.scenarios import get_demo
-
-    spec = get_demo("connectivity")
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("connectivity", dpi=50) as window:
         window.advance(20)
         text = window.readout_text()
         assert "lambda_2" in text and "edges" in text
@@ -377,8 +370,6 @@ def test_window_shows_lambda2_and_edges_and_takes_sliders_and_drags() -> None:
         assert window.scenario.last.status == SafetyStatus.VIOLATED
         label = window.overlay.label.get_text()
         assert label.startswith("λ2 = 0.000")
-    finally:
-        plt.close(fig)
 
 
 def test_a_refused_layout_leaves_the_running_team_alone() -> None:

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import json
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from windows import open_window
 
 from cbfdocs.cli import main
 from cbfdocs.errors import InvalidParameterError
@@ -23,9 +23,7 @@ from cbfdocs.herding import (
     zone_barrier,
     zone_rows,
 )
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.qp import project
-from cbfdocs.scenarios import get_demo
 from cbfdocs.scenarios.herding import (
     HerdingConfig,
     HerdingScenario,
@@ -386,10 +384,7 @@ def test_cli_json_has_the_issue_fields_and_is_strict(capsys) -> None:
 
 
 def test_window_runs_and_shows_breaches_and_distance() -> None:
-    spec = get_demo("herding")
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("herding", dpi=50) as window:
         window.advance(20)
         text = window.readout_text()
         assert "breaches" in text and "to P" in text and "dog-sheep" in text
@@ -403,5 +398,3 @@ def test_window_runs_and_shows_breaches_and_distance() -> None:
         window.advance(5)
         assert window.scenario.sheep.shape[0] == before + 1
         assert np.all(np.isfinite(window.scenario.x))
-    finally:
-        plt.close(fig)

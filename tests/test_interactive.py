@@ -7,26 +7,16 @@ import dataclasses
 import matplotlib.pyplot as plt
 import numpy as np
 import pytest
-from matplotlib.backend_bases import MouseEvent
+from windows import mouse, open_window
 
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.scenarios import get_demo
 from cbfdocs.status import SafetyStatus
 
 
 @pytest.fixture
 def window():
-    spec = get_demo("point-robot")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    yield win
-    plt.close(fig)
-
-
-def mouse(win: PlayWindow, name: str, x: float, y: float) -> None:
-    px, py = win.ax.transData.transform((x, y))
-    event = MouseEvent(name, win.fig.canvas, px, py, button=1)
-    win.fig.canvas.callbacks.process(name, event)
+    with open_window("point-robot") as win:
+        yield win
 
 
 def test_click_on_empty_space_moves_the_goal(window):
@@ -84,10 +74,8 @@ def test_readouts_show_the_four_metrics(window):
 @pytest.mark.parametrize("demo", ["point-robot", "double-integrator", "rise-observer"])
 def test_readouts_fit_the_window_at_its_default_size(demo):
     """Every status label, the longest included, ends inside the figure, beside its name."""
-    spec = get_demo(demo)
-    fig = plt.figure(figsize=(11, 6.5))  # the window's default size
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    try:
+    with open_window(demo, dpi=None) as win:  # the window's default size
+        fig = win.fig
         win.advance(3)
         renderer = fig.canvas.get_renderer()
         names = win.readout_labels.get_window_extent(renderer)
@@ -97,15 +85,11 @@ def test_readouts_fit_the_window_at_its_default_size(demo):
             assert values.x1 <= fig.bbox.width, f"{demo}: {status.label!r} is cut"
             assert values.x0 >= names.x1, f"{demo}: values overlap the names"
         assert win.readout.get_fontsize() >= 7
-    finally:
-        plt.close(fig)
 
 
 def test_frozen_window_draws_its_artists():
-    spec = get_demo("point-robot")
-    fig = plt.figure(figsize=(11, 6.5), dpi=40)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    try:
+    with open_window("point-robot", dpi=40) as win:
+        fig = win.fig
         win.advance(20)
         assert all(a.get_animated() for a in win._animated)
         win.freeze()
@@ -115,15 +99,10 @@ def test_frozen_window_draws_its_artists():
         status = plt.matplotlib.colors.to_rgba(win.scenario.last.status.color)
         target = (np.array(status[:3]) * 255).round()
         assert np.any(np.all(np.abs(image[..., :3] - target) <= 2, axis=-1)), "no robot drawn"
-    finally:
-        plt.close(fig)
 
 
 def test_double_integrator_window_sliders_and_readouts():
-    spec = get_demo("double-integrator")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    try:
+    with open_window("double-integrator") as win:
         win.advance(5)
         for key, value in (("alpha1", 3.0), ("alpha2", 1.5), ("u_max", 1.0), ("v_max", 1.0)):
             win.sliders[key].set_val(value)
@@ -138,15 +117,10 @@ def test_double_integrator_window_sliders_and_readouts():
         mouse(win, "button_press_event", *center)
         mouse(win, "motion_notify_event", 1.0, 2.2)
         np.testing.assert_allclose(win.scenario.obstacles.centers[1], [1.0, 2.2], atol=1e-6)
-    finally:
-        plt.close(fig)
 
 
 def test_rise_observer_window_toggles_drags_the_robot_and_draws_the_field():
-    spec = get_demo("rise-observer")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    try:
+    with open_window("rise-observer") as win:
         assert win.overlay is not None and win.overlay.artists[0] in win._animated
         names = win.scenario.disturbance_names
         assert names
@@ -166,21 +140,15 @@ def test_rise_observer_window_toggles_drags_the_robot_and_draws_the_field():
         win.advance(3)
         assert "‖d‖ actual" in win.readout_labels.get_text()
         assert win.readout.get_text().count("m/s") >= 3
-    finally:
-        plt.close(fig)
 
 
 def test_a_value_outside_a_slider_range_widens_the_slider():
     """`cbfdocs play point-robot --set alpha=25`: the slider shows 25, not its top (10)."""
     spec = get_demo("point-robot")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    try:
-        config = dataclasses.replace(spec.config_cls(), alpha=25.0, rho=None)
-        win = PlayWindow(spec, spec.make(config), fig)
+    config = dataclasses.replace(spec.config_cls(), alpha=25.0, rho=None)
+    with open_window(spec, config=config) as win:
         slider = win.sliders["alpha"]
         assert slider.val == 25.0 and slider.valmax == 25.0 and slider.valmin == 0.1
         assert win.sliders["rho"].valtext.get_text() == "off"
         slider.set_val(12.0)
         assert win.scenario.config.alpha == 12.0
-    finally:
-        plt.close(fig)

@@ -4,16 +4,14 @@ from __future__ import annotations
 
 import json
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
-from matplotlib.backend_bases import MouseEvent
+from windows import mouse, open_window
 
 from cbfdocs.cli import main
 from cbfdocs.errors import InvalidParameterError
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.multiagent import (
     agent_rows,
     centralized_filter,
@@ -27,7 +25,6 @@ from cbfdocs.multiagent import (
     robotarium_certificate,
 )
 from cbfdocs.qp import project
-from cbfdocs.scenarios import get_demo
 from cbfdocs.scenarios.multi_agent import (
     ROBOTARIUM_PRESET,
     SCENARIOS,
@@ -375,25 +372,17 @@ def test_cli_json_has_the_issue_fields_and_is_strict(capsys) -> None:
 # ---------------------------------------------------------------------------- window
 
 
-def press(win: PlayWindow, name: str, x: float, y: float) -> None:
-    px, py = win.ax.transData.transform((x, y))
-    win.fig.canvas.callbacks.process(name, MouseEvent(name, win.fig.canvas, px, py, button=1))
-
-
 def test_window_selector_drag_click_and_sliders() -> None:
-    spec = get_demo("multi-agent")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    try:
-        win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("multi-agent") as win:
         assert "Add obstacle" not in win.buttons and set(win.selectors) == {"scenario", "filter"}
         win.advance(3)
         assert "Min Distance" in win.readout_text()
         agent = win.scenario.x[3].copy()
-        press(win, "button_press_event", *agent)
-        press(win, "motion_notify_event", agent[0] + 0.3, agent[1] - 0.2)
-        press(win, "button_release_event", agent[0] + 0.3, agent[1] - 0.2)
+        mouse(win, "button_press_event", *agent)
+        mouse(win, "motion_notify_event", agent[0] + 0.3, agent[1] - 0.2)
+        mouse(win, "button_release_event", agent[0] + 0.3, agent[1] - 0.2)
         np.testing.assert_allclose(win.scenario.x[3], agent + np.array([0.3, -0.2]), atol=1e-6)
-        press(win, "button_press_event", 1.0, 1.0)  # empty space: the group goal moves
+        mouse(win, "button_press_event", 1.0, 1.0)  # empty space: the group goal moves
         np.testing.assert_allclose(win.scenario.goals.mean(axis=0), [1.0, 1.0], atol=1e-9)
         win.selectors["scenario"].set_active(SCENARIOS.index("shepherding"))
         assert win.scenario.config.scenario == "shepherding" and win.scenario.regions is not None
@@ -403,8 +392,6 @@ def test_window_selector_drag_click_and_sliders() -> None:
         assert win.scenario.config.filter == "centralized"
         win.advance(3)
         assert np.isfinite(win.scenario.x).all() and not win.paused
-    finally:
-        plt.close(fig)
 
 
 def test_readouts_have_the_same_names_in_every_layout() -> None:

@@ -6,17 +6,15 @@ from __future__ import annotations
 import dataclasses
 import json
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from layouts import random_point
-from matplotlib.backend_bases import MouseEvent
+from windows import mouse, open_window
 
 from cbfdocs.barriers import WallWithGates, softmax_union, softmax_union_value
 from cbfdocs.cli import main
 from cbfdocs.errors import InvalidParameterError
-from cbfdocs.interactive import PlayWindow
-from cbfdocs.scenarios import DEMOS, get_demo
+from cbfdocs.scenarios import DEMOS
 from cbfdocs.scenarios.or_corridor import (
     FILTERS,
     OrCorridor,
@@ -385,18 +383,10 @@ def test_cli_bad_input_exits_2_with_one_line(capsys, pair, needle) -> None:
     assert needle in err and len(err.strip().splitlines()) == 1 and "Traceback" not in err
 
 
-def mouse(win: PlayWindow, name: str, x: float, y: float) -> None:
-    px, py = win.ax.transData.transform((x, y))
-    win.fig.canvas.callbacks.process(name, MouseEvent(name, win.fig.canvas, px, py, button=1))
-
-
 @pytest.fixture
 def window():
-    spec = get_demo("or-corridor")
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    win = PlayWindow(spec, spec.make(spec.config_cls()), fig)
-    yield win
-    plt.close(fig)
+    with open_window("or-corridor") as win:
+        yield win
 
 
 def test_window_click_sets_the_goal_on_either_side_and_replans(window) -> None:

@@ -5,16 +5,15 @@ from __future__ import annotations
 import dataclasses
 import math
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from layouts import random_obstacles, random_point
+from windows import open_window
 
 from cbfdocs.disturbances import ConstantWind, DisturbanceField, SinusoidalGust, Vortex, saturate
 from cbfdocs.errors import CbfdocsError, InvalidParameterError, UnknownNameError
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.observers import (
     RiseGains,
     RiseObserver,
@@ -579,9 +578,7 @@ def test_play_window_drives_the_scenario_headlessly():
             )
         ),
     )
-    fig = plt.figure(figsize=(11, 6.5), dpi=60)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window(spec) as window:
         window.advance(5)
         window.sliders["beta"].set_val(2.0)
         window.sliders["d_bar"].set_val(1.2)
@@ -594,8 +591,6 @@ def test_play_window_drives_the_scenario_headlessly():
         np.testing.assert_allclose(
             overlay.artists[1].U[0], window.scenario.observer.estimate(window.scenario.x)[0]
         )
-    finally:
-        plt.close(fig)
 
 
 # ------------------------------------------ switch schedules and the true disturbance's size

@@ -10,13 +10,12 @@ from __future__ import annotations
 import dataclasses
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 import pytest
+from windows import open_window
 
 from cbfdocs.cli import main
 from cbfdocs.errors import DefectError, InvalidParameterError
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.params import apply_overrides, changed_settings
 from cbfdocs.scenarios import DEMOS, DemoSpec, SliderSpec
 from cbfdocs.sim import simulate
@@ -81,16 +80,11 @@ def test_sweep_covers_every_slider_end() -> None:
 
 def test_rise_observer_window_at_the_reported_slider_settings() -> None:
     """The window crashed with gamma = 0.1 and d_bar = 2 (a false infeasible, then NaN)."""
-    spec = DEMOS["rise-observer"]
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("rise-observer", dpi=50) as window:
         window.sliders["gamma"].set_val(0.1)
         window.sliders["d_bar"].set_val(2.0)
         window.advance(80)
         assert not window.paused and np.all(np.isfinite(window.scenario.x))
-    finally:
-        plt.close(fig)
 
 
 class _NaNSystem:
@@ -118,15 +112,10 @@ def test_non_finite_state_is_a_defect_naming_demo_step_and_settings() -> None:
 
 
 def test_window_pauses_on_a_defect_instead_of_raising() -> None:
-    spec = DEMOS["point-robot"]
-    fig = plt.figure(figsize=(11, 6.5), dpi=50)
-    try:
-        window = PlayWindow(spec, spec.make(spec.config_cls()), fig)
+    with open_window("point-robot", dpi=50) as window:
         window.scenario.system = _NaNSystem()
         window.advance(3)
         assert window.paused and "non-finite" in window.ax.get_xlabel()
-    finally:
-        plt.close(fig)
 
 
 def test_cli_reports_a_defect_in_one_line_with_exit_code_1(capsys, monkeypatch) -> None:
