@@ -187,8 +187,16 @@ class PlayWindow:
         return buttons
 
     def press(self, key: str, action: Callable[[], str | None]) -> None:
-        """Run a demo's own button action and relabel the button (see ``window_buttons``)."""
-        label = action()
+        """Run a demo's own button action and relabel the button (see ``window_buttons``).
+
+        An action the demo refuses (a :class:`~cbfdocs.errors.CbfdocsError`) is shown under
+        the plot, as an invalid slider value is.
+        """
+        try:
+            label = action()
+        except CbfdocsError as exc:
+            self.ax.set_xlabel(f"x (m)   —   {exc}")
+            label = None
         if label is not None:
             self.buttons[key].label.set_text(label)
         self.render()

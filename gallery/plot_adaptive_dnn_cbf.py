@@ -537,7 +537,8 @@ axes[2].legend(fontsize=9)
 # * **loss**: cut the feedback now (the predictor and the tightened rows take over) and
 #   give it back;
 # * **width**, **blocks**, **Rebuild**: choose a network shape and start it afresh from
-#   its seed;
+#   its seed (up to 5,000 parameters, 64 wide with one block: beyond that a step takes
+#   about a second, and ``cbfdocs run`` is the place for it);
 # * **sliders**: the least-squares knobs :math:`\gamma_0` (``gain0``),
 #   :math:`k_\theta`, :math:`\beta_0`, the projection radius and the CBF gain
 #   :math:`\gamma`;

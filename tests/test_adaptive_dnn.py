@@ -589,6 +589,22 @@ def test_window_buttons_readouts_and_overlay():
         assert window.scenario.adaptation.gamma_bound == 5.0
 
 
+def test_window_refuses_to_rebuild_a_network_too_large_to_step_live():
+    with open_window("adaptive-dnn", dpi=50) as window:
+        buttons = window.scenario.window_buttons()
+        assert [buttons["width 16"](), buttons["width 16"]()] == ["width 32", "width 64"]
+        assert [buttons["blocks 1"](), buttons["blocks 1"]()] == ["blocks 2", "blocks 3"]
+        window.press("Rebuild", buttons["Rebuild"])  # 64 x 3: p = 12,802
+        assert window.scenario.net.n_params == 354 and window.scenario.config.hidden == 16
+        label = window.ax.get_xlabel()
+        assert "p = 12,802 > 5,000" in label and "--set hidden=64 --set blocks=3" in label
+        buttons["blocks 1"]()  # 64 x 0 builds
+        window.press("Rebuild", buttons["Rebuild"])
+        assert window.scenario.net.n_params == NetworkShape(2, 2, 64, 0).n_params
+        window.advance(2)
+        assert np.all(np.isfinite(window.scenario.x))
+
+
 # ------------------------------------------------------------------------------- cruise control
 
 

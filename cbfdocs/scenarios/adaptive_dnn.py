@@ -81,6 +81,7 @@ __all__ = [
     "DRIFT_CHOICES",
     "FILTER_KINDS",
     "MAX_PARAMS",
+    "WINDOW_MAX_PARAMS",
     "WORKSPACE",
     "AdaptiveDNNConfig",
     "AdaptiveDNNScenario",
@@ -90,9 +91,13 @@ __all__ = [
 
 FilterKind = Literal["no-model", "adaptive", "oracle"]
 #: Largest network: :math:`\Gamma` is :math:`p \times p`, and a step holds a few such matrices
-#: (15,000 parameters: 1.8 GB each). The window's largest network, 64 wide with 3 blocks, has
-#: 12,802.
+#: (15,000 parameters: 1.8 GB each).
 MAX_PARAMS = 15_000
+#: Largest network the window's "Rebuild" button builds: 64 wide with 1 block (p = 4,482,
+#: :math:`\Gamma` 160 MB, a step in about 0.1 s). Its width and blocks buttons reach 64 wide
+#: with 3 blocks (p = 12,802, 1.3 GB, about a second per step): a window would freeze on it,
+#: so the button says so and ``cbfdocs run`` runs it instead.
+WINDOW_MAX_PARAMS = 5_000
 FILTER_KINDS: tuple[str, ...] = ("no-model", "adaptive", "oracle")
 #: The ``drift`` choices: the four drifts of :mod:`cbfdocs.drifts`, or off.
 DRIFT_CHOICES: tuple[str, ...] = (*DRIFT_NAMES, "off")
@@ -591,7 +596,15 @@ class AdaptiveDNNScenario(ObstacleCourse):
             return f"blocks {pending['blocks']}"
 
         def rebuild() -> None:
-            self.set_params(hidden=pending["hidden"], blocks=pending["blocks"])
+            hidden, blocks = pending["hidden"], pending["blocks"]
+            p = NetworkShape(2, 2, hidden, blocks).n_params
+            if p > WINDOW_MAX_PARAMS:
+                raise InvalidParameterError(
+                    f"width {hidden}, {blocks} blocks: p = {p:,} > {WINDOW_MAX_PARAMS:,}, too "
+                    f"slow for the window; cbfdocs run adaptive-dnn --set hidden={hidden} "
+                    f"--set blocks={blocks} runs it"
+                )
+            self.set_params(hidden=hidden, blocks=blocks)
             self.rebuild()
 
         return {
