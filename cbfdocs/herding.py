@@ -58,14 +58,13 @@ __all__ = [
     "EvaderModel",
     "HerdingFilterResult",
     "HerdingRows",
+    "HoldingRegion",
     "evader_acceleration",
     "evader_jacobians",
     "evader_velocity",
     "herder_evader_rows",
     "herder_pair_rows",
     "herding_filter",
-    "in_holding_region",
-    "sample_holding_region",
     "step_evaders",
     "zone_barrier",
     "zone_rows",
@@ -533,24 +532,13 @@ def _polar(
     return r, rho, cos
 
 
-def in_holding_region(
-    sheep: np.ndarray,
-    dogs: np.ndarray,
-    centre: np.ndarray,
-    model: EvaderModel,
-    *,
-    R_P: float,
-    d_min: float,
-    u_max: float,
-    alpha1: float,
-    alpha2: float,
-    margin: float = 0.0,
-) -> np.ndarray:
-    r"""Which one-dog, one-sheep starts lie in the region where one dog provably holds one sheep.
+@dataclass(frozen=True)
+class HoldingRegion:
+    r"""The region :math:`\mathcal R` where one dog provably holds one sheep out of the zone.
 
     With :math:`r = \|x - x_P\|`, :math:`\rho = \|x - d\|`, :math:`\cos\theta = (x -
     x_P)^\top (x - d) / (r \rho)` and the pull :math:`p(r) = s_g r / \sqrt{r^2 + \ell^2}`, a
-    start is in the region when
+    start (sheep :math:`x`, dog :math:`d`) is in the region when
 
     .. math::
 
@@ -563,12 +551,10 @@ def in_holding_region(
 
     Parameters
     ----------
-    sheep, dogs : numpy.ndarray, shape (K, 2) or (2,)
-        ``K`` candidate starts: the sheep's and the dog's position (m).
-    centre : numpy.ndarray, shape (2,)
-        :math:`x_P`, the zone's centre and the sheep's goal (m).
     model : EvaderModel
         The sheep's field (:math:`k_r, s_g, \ell`; :math:`k_s` plays no part with one sheep).
+    centre : array_like, shape (2,)
+        :math:`x_P`, the zone's centre and the sheep's goal (m).
     R_P : float
         Zone radius (m).
     d_min : float
@@ -581,130 +567,170 @@ def in_holding_region(
         :math:`\delta \ge 0`, the margin the filter keeps beyond :math:`R_P` and
         :math:`d_{\min}` (m).
 
-    Returns
-    -------
-    numpy.ndarray of bool, shape (K,)
-        True where the start is in the region.
-
     Examples
     --------
     A dog 0.75 m from a sheep, between it and the zone, pushes at 0.89 m/s against a pull of
     0.75 m/s: in the region. Turned 60 degrees away it pushes outwards at only 0.44 m/s.
 
     >>> import numpy as np
-    >>> from cbfdocs.herding import EvaderModel, in_holding_region
-    >>> model = EvaderModel(repulsion=0.5, speed=0.8)
+    >>> from cbfdocs.herding import EvaderModel, HoldingRegion
+    >>> region = HoldingRegion(EvaderModel(repulsion=0.5, speed=0.8), (0.0, 0.0), R_P=1.0,
+    ...                        d_min=0.3, u_max=1.0, alpha1=1.0, alpha2=2.0, margin=0.05)
     >>> sheep = np.array([[2.5, 0.0], [2.5, 0.0]])
-    >>> dogs = sheep - 0.75 * np.array([[1.0, 0.0], [0.5, np.sqrt(3) / 2]])
-    >>> in_holding_region(sheep, dogs, np.zeros(2), model, R_P=1.0, d_min=0.3,
-    ...                   u_max=1.0, alpha1=1.0, alpha2=2.0, margin=0.05)
+    >>> region.contains(sheep, sheep - 0.75 * np.array([[1.0, 0.0], [0.5, np.sqrt(3) / 2]]))
     array([ True, False])
+    >>> [round(rho, 3) for rho in region.dog_distance_range()]
+    [0.707, 0.929]
     """
-    r, rho, cos = _polar(sheep, dogs, centre)
-    pull = model.speed * r / np.sqrt(r**2 + model.length**2)
-    push = model.repulsion / np.maximum(rho, 1e-300) ** 2
-    inside = (r >= R_P + margin) & (rho > d_min + margin) & (push <= u_max) & (push * cos > pull)
-    gains_ok = alpha1 + alpha2 >= model.speed / model.length
-    return np.asarray(inside & gains_ok)
 
+    model: EvaderModel
+    centre: tuple[float, float]
+    R_P: float
+    d_min: float
+    u_max: float
+    alpha1: float
+    alpha2: float
+    margin: float = 0.0
 
-def sample_holding_region(
-    count: int,
-    seed: int,
-    centre: np.ndarray,
-    model: EvaderModel,
-    *,
-    R_P: float,
-    d_min: float,
-    u_max: float,
-    alpha1: float,
-    alpha2: float,
-    margin: float = 0.0,
-    reach: float = 3.0,
-) -> tuple[np.ndarray, np.ndarray]:
-    r"""Seeded starts drawn uniformly from :func:`in_holding_region` (by rejection).
+    def __post_init__(self) -> None:
+        x, y = np.asarray(self.centre, dtype=float).reshape(2)
+        object.__setattr__(self, "centre", (float(x), float(y)))
 
-    The sheep is drawn at a uniform angle around :math:`x_P` and a uniform distance
-    :math:`r \in [R_P, R_P + \delta + \textit{reach}]`; the dog at a uniform distance
-    :math:`\rho \in [d_{\min}, \sqrt{k_r / p(R_P + \delta)}]` from the sheep and a uniform
-    angle :math:`|\theta| < \pi/2` from the ray :math:`x_P \to x`. This box contains the
-    region; :func:`in_holding_region` rejects the draws outside it.
+    @property
+    def edge_pull(self) -> float:
+        """The pull :math:`p(R_P + \\delta)` at the edge of the guarded zone (m/s)."""
+        return _pull(self.model, self.R_P + self.margin)
 
-    Parameters
-    ----------
-    count : int
-        Number of starts (at least 1).
-    seed : int
-        Random seed.
-    centre : numpy.ndarray, shape (2,)
-        :math:`x_P` (m).
-    model : EvaderModel
-        The sheep's field.
-    R_P, d_min, u_max, alpha1, alpha2, margin : float
-        As in :func:`in_holding_region`.
-    reach : float, optional
-        Width of the band of sheep distances beyond :math:`R_P + \delta` (m).
+    @property
+    def gains_suffice(self) -> bool:
+        """Hypothesis 2 of the theorem: :math:`\\alpha_1 + \\alpha_2 \\ge s_g / \\ell`."""
+        return self.alpha1 + self.alpha2 >= self.model.speed / self.model.length
 
-    Returns
-    -------
-    sheep, dogs : numpy.ndarray, shape (count, 2)
-        Start positions (m).
+    def dog_distance_range(self) -> tuple[float, float]:
+        r"""The dog-sheep distances :math:`\rho` the region allows at the zone's edge (m).
 
-    Raises
-    ------
-    InvalidParameterError
-        If ``count < 1`` or the region is empty for these parameters.
+        :math:`\rho` must exceed :math:`\max(d_{\min} + \delta, \sqrt{k_r / u_{\max}})` and
+        stay below :math:`\sqrt{k_r / p(R_P + \delta)}`; farther out the pull is stronger, so
+        the upper end only shrinks.
 
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from cbfdocs.herding import EvaderModel, in_holding_region, sample_holding_region
-    >>> model, box = EvaderModel(repulsion=0.5, speed=0.8), dict(R_P=1.0, d_min=0.3,
-    ...     u_max=1.0, alpha1=1.0, alpha2=2.0, margin=0.05)
-    >>> sheep, dogs = sample_holding_region(50, 0, np.zeros(2), model, **box)
-    >>> sheep.shape, bool(in_holding_region(sheep, dogs, np.zeros(2), model, **box).all())
-    ((50, 2), True)
-    """
-    if count < 1:
-        raise InvalidParameterError(f"count={count} is out of range: must be >= 1")
-    centre = np.asarray(centre, dtype=float)
-    rho_low = max(d_min + margin, math.sqrt(model.repulsion / u_max))
-    rho_high = math.sqrt(model.repulsion / max(_pull(model, R_P + margin), 1e-300))
-    if rho_high <= rho_low or alpha1 + alpha2 < model.speed / model.length:
-        raise InvalidParameterError(
-            "the holding region is empty for these parameters: it needs "
-            "max(d_min + margin, sqrt(repulsion/u_max)) < sqrt(repulsion/p(R_P + margin)) "
-            f"(here {rho_low:.3g} m and {rho_high:.3g} m) and alpha1 + alpha2 >= "
-            "sheep speed / length"
+        Returns
+        -------
+        tuple of float
+            ``(low, high)``; the region is empty if ``high <= low``.
+        """
+        low = max(self.d_min + self.margin, math.sqrt(self.model.repulsion / self.u_max))
+        high = math.sqrt(self.model.repulsion / max(self.edge_pull, 1e-300))
+        return low, high
+
+    @property
+    def is_empty(self) -> bool:
+        """True when no start satisfies the conditions (see :meth:`dog_distance_range`)."""
+        low, high = self.dog_distance_range()
+        return high <= low or not self.gains_suffice
+
+    def contains(self, sheep: np.ndarray, dogs: np.ndarray) -> np.ndarray:
+        """Which one-dog, one-sheep starts lie in the region.
+
+        Parameters
+        ----------
+        sheep, dogs : numpy.ndarray, shape (K, 2) or (2,)
+            ``K`` candidate starts: the sheep's and the dog's position (m).
+
+        Returns
+        -------
+        numpy.ndarray of bool, shape (K,)
+            True where the start is in the region.
+        """
+        model = self.model
+        r, rho, cos = _polar(sheep, dogs, np.asarray(self.centre))
+        pull = model.speed * r / np.sqrt(r**2 + model.length**2)
+        push = model.repulsion / np.maximum(rho, 1e-300) ** 2
+        inside = (
+            (r >= self.R_P + self.margin)
+            & (rho > self.d_min + self.margin)
+            & (push <= self.u_max)
+            & (push * cos > pull)
         )
-    rng = np.random.default_rng([seed, 81])
-    found_sheep: list[np.ndarray] = []
-    found_dogs: list[np.ndarray] = []
-    # A box in (r, rho, theta) wider than the region: the membership test does the work.
-    rho_top = min(rho_high, rho_low + reach)
-    for _ in range(1000):
-        k = 20 * count
-        r = R_P + (margin + reach) * rng.random(k)
-        rho = d_min + (rho_top - d_min) * rng.random(k)
+        return np.asarray(inside & self.gains_suffice)
+
+    def sample(self, count: int, seed: int, reach: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+        r"""Seeded starts drawn uniformly from the region (by rejection).
+
+        The sheep is drawn at a uniform angle around :math:`x_P` and a uniform distance
+        :math:`r \in [R_P, R_P + \delta + \textit{reach}]`; the dog at a uniform distance
+        :math:`\rho` between :math:`d_{\min}` and the top of :meth:`dog_distance_range` from
+        the sheep and a uniform angle :math:`|\theta| < \pi/2` from the ray
+        :math:`x_P \to x`. This box contains the region; :meth:`contains` rejects the draws
+        outside it.
+
+        Parameters
+        ----------
+        count : int
+            Number of starts (at least 1).
+        seed : int
+            Random seed.
+        reach : float, optional
+            Width of the band of sheep distances beyond :math:`R_P + \delta` (m).
+
+        Returns
+        -------
+        sheep, dogs : numpy.ndarray, shape (count, 2)
+            Start positions (m).
+
+        Raises
+        ------
+        InvalidParameterError
+            If ``count < 1`` or the region is empty (or too thin to sample).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from cbfdocs.herding import EvaderModel, HoldingRegion
+        >>> region = HoldingRegion(EvaderModel(repulsion=0.5, speed=0.8), (0.0, 0.0),
+        ...     R_P=1.0, d_min=0.3, u_max=1.0, alpha1=1.0, alpha2=2.0, margin=0.05)
+        >>> sheep, dogs = region.sample(50, 0)
+        >>> sheep.shape, bool(region.contains(sheep, dogs).all())
+        ((50, 2), True)
+        """
+        if count < 1:
+            raise InvalidParameterError(f"count={count} is out of range: must be >= 1")
+        low, high = self.dog_distance_range()
+        if self.is_empty:
+            raise InvalidParameterError(
+                "the holding region is empty for these parameters: it needs "
+                "max(d_min + margin, sqrt(repulsion/u_max)) < sqrt(repulsion/p(R_P + margin)) "
+                f"(here {low:.3g} m and {high:.3g} m) and alpha1 + alpha2 >= "
+                "sheep speed / length"
+            )
+        rng = np.random.default_rng([seed, 81])
+        found_sheep: list[np.ndarray] = []
+        found_dogs: list[np.ndarray] = []
+        for _ in range(1000):
+            sheep, dogs = self._draw_box(rng, 20 * count, min(high, low + reach), reach)
+            keep = self.contains(sheep, dogs)
+            found_sheep.extend(sheep[keep])
+            found_dogs.extend(dogs[keep])
+            if len(found_sheep) >= count:
+                break
+        if len(found_sheep) < count:
+            raise InvalidParameterError(
+                f"the holding region is too thin to draw {count} starts: widen reach or u_max"
+            )
+        return np.array(found_sheep[:count]), np.array(found_dogs[:count])
+
+    def _draw_box(
+        self, rng: np.random.Generator, k: int, rho_top: float, reach: float
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """``k`` draws from a box in (r, rho, theta) wider than the region."""
+        r = self.R_P + (self.margin + reach) * rng.random(k)
+        rho = self.d_min + (rho_top - self.d_min) * rng.random(k)
         theta = 0.5 * math.pi * rng.uniform(-1.0, 1.0, k)
         phi = 2 * math.pi * rng.random(k)
         e = np.column_stack([np.cos(phi), np.sin(phi)])
         t = np.column_stack([-e[:, 1], e[:, 0]])
-        sheep = centre + r[:, None] * e
+        sheep = np.asarray(self.centre) + r[:, None] * e
         dogs = sheep - rho[:, None] * (np.cos(theta)[:, None] * e + np.sin(theta)[:, None] * t)
-        keep = in_holding_region(
-            sheep, dogs, centre, model, R_P=R_P, d_min=d_min, u_max=u_max,
-            alpha1=alpha1, alpha2=alpha2, margin=margin,
-        )  # fmt: skip
-        found_sheep.extend(sheep[keep])
-        found_dogs.extend(dogs[keep])
-        if len(found_sheep) >= count:
-            break
-    if len(found_sheep) < count:
-        raise InvalidParameterError(
-            f"the holding region is too thin to draw {count} starts: widen reach or u_max"
-        )
-    return np.array(found_sheep[:count]), np.array(found_dogs[:count])
+        return sheep, dogs
 
 
 def _pull(model: EvaderModel, r: float) -> float:

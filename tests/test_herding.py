@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -17,8 +18,6 @@ from cbfdocs.herding import (
     herder_evader_rows,
     herder_pair_rows,
     herding_filter,
-    in_holding_region,
-    sample_holding_region,
     step_evaders,
     zone_barrier,
     zone_rows,
@@ -157,14 +156,7 @@ def test_one_dog_holds_one_sheep_over_100_seeded_starts() -> None:
 
 
 DEFAULTS = HerdingConfig(n_dogs=1, n_sheep=1)
-BOX = {
-    "R_P": DEFAULTS.R_P,
-    "d_min": DEFAULTS.d_min,
-    "u_max": DEFAULTS.u_max,
-    "alpha1": DEFAULTS.alpha1,
-    "alpha2": DEFAULTS.alpha2,
-    "margin": DEFAULTS.margin,
-}
+REGION = HerdingConfig(n_dogs=1, n_sheep=1).holding_region()
 
 
 def test_holding_region_inequalities_of_the_proof_hold_on_sampled_starts() -> None:
@@ -172,8 +164,8 @@ def test_holding_region_inequalities_of_the_proof_hold_on_sampled_starts() -> No
     (r' > 0), the shadow velocity f fits the disc |u| <= u_max, and the zone row evaluated at
     u = f equals 2|f|^2 + (a1 + a2 - kappa) h' + a1 a2 h > 0 (the filter keeps u = f)."""
     model = DEFAULTS.model
-    sheep, dogs = sample_holding_region(2000, 1, np.zeros(2), model, **BOX)
-    assert in_holding_region(sheep, dogs, np.zeros(2), model, **BOX).all()
+    sheep, dogs = REGION.sample(2000, 1)
+    assert REGION.contains(sheep, dogs).all()
     zone = zone_barrier(np.zeros(2), DEFAULTS.R_P, DEFAULTS.margin)
     a1, a2 = DEFAULTS.alpha1, DEFAULTS.alpha2
     for x, d in zip(sheep[:200], dogs[:200], strict=True):
@@ -195,23 +187,39 @@ def test_holding_region_inequalities_of_the_proof_hold_on_sampled_starts() -> No
 
 
 def test_holding_region_is_the_stated_set() -> None:
-    model = DEFAULTS.model
     sheep = np.array([[2.5, 0.0]] * 5 + [[1.03, 0.0]])
     dogs = sheep - np.array([[0.75, 0.0], [0.6, 0.0], [0.9, 0.0], [0.75 * 0.5, 0.75 * 0.866],
                              [0.75 * 0.9, 0.75 * 0.436], [0.75, 0.0]])  # fmt: skip
     # 0.75: in; 0.6: k_r/rho^2 = 1.39 > u_max; 0.9: push 0.62 < pull 0.74; 60 deg: cos too
     # small; 26 deg: cos = 0.9, push 0.8 > pull 0.74; r = 1.03 < R_P + delta
-    inside = in_holding_region(sheep, dogs, np.zeros(2), model, **BOX)
+    inside = REGION.contains(sheep, dogs)
     np.testing.assert_array_equal(inside, [True, False, False, False, True, False])
-    weak_gains = {**BOX, "alpha1": 0.3, "alpha2": 0.4}  # 0.7 < s_g / ell = 0.8
-    assert not in_holding_region(sheep, dogs, np.zeros(2), model, **weak_gains).any()
+    weak_gains = dataclasses.replace(REGION, alpha1=0.3, alpha2=0.4)  # 0.7 < s_g / ell = 0.8
+    assert weak_gains.is_empty and not weak_gains.contains(sheep, dogs).any()
+    slow = dataclasses.replace(REGION, u_max=0.5)
+    assert slow.is_empty and slow.dog_distance_range()[0] >= slow.dog_distance_range()[1]
     with pytest.raises(InvalidParameterError, match="holding region is empty"):
-        sample_holding_region(5, 0, np.zeros(2), model, **{**BOX, "u_max": 0.5})
+        slow.sample(5, 0)
+
+
+def test_the_region_of_a_config_moves_with_its_zone_and_uses_its_settings() -> None:
+    sheep, dogs = REGION.sample(200, 4)
+    shift = np.array([2.0, -1.5])
+    moved = HerdingConfig(n_dogs=1, n_sheep=1, zone=(2.0, -1.5)).holding_region()
+    assert moved.centre == (2.0, -1.5) and moved.contains(sheep + shift, dogs + shift).all()
+    # membership is invariant under moving the zone and the start together, and only then
+    rng = np.random.default_rng(5)
+    x, d = rng.uniform(-4, 4, (4000, 2)), rng.uniform(-4, 4, (4000, 2))
+    d = x + 0.8 * (d - x) / np.linalg.norm(d - x, axis=1, keepdims=True)
+    np.testing.assert_array_equal(moved.contains(x + shift, d + shift), REGION.contains(x, d))
+    assert (moved.contains(x, d) != REGION.contains(x, d)).sum() > 100
+    tight = HerdingConfig(n_dogs=1, n_sheep=1, u_max=2.0).holding_region()
+    assert tight.u_max == 2.0 and tight.dog_distance_range()[0] < REGION.dog_distance_range()[0]
 
 
 def run_from_region(nominal: str, count: int, steps: int = 200) -> dict:
     """Runs of the filter (with its margin delta) from ``count`` seeded starts of the region."""
-    sheep, dogs = sample_holding_region(count, 0, np.zeros(2), DEFAULTS.model, **BOX)
+    sheep, dogs = REGION.sample(count, 0)
     out = {"breach_runs": 0, "infeasible_steps": 0, "min_zone_distance": np.inf,
            "max_modification": 0.0, "min_herder_distance": np.inf}  # fmt: skip
     for x, d in zip(sheep, dogs, strict=True):
@@ -241,7 +249,7 @@ def test_the_filter_alone_from_the_region_breaches_only_after_an_infeasible_step
     """What the theorem does not cover, measured: with the zero nominal input (the QP alone
     herds) some starts of the region are lost, and each loss follows an infeasible step (the
     rows of a feasible QP keep the zone, as the margin absorbs the sampling error)."""
-    sheep, dogs = sample_holding_region(40, 0, np.zeros(2), DEFAULTS.model, **BOX)
+    sheep, dogs = REGION.sample(40, 0)
     lost = 0
     for x, d in zip(sheep, dogs, strict=True):
         config = HerdingConfig(n_dogs=1, n_sheep=1, sheep=(tuple(x),), dogs=(tuple(d),))

@@ -29,6 +29,7 @@ from ..errors import InvalidParameterError, check_finite_array
 from ..herding import (
     EvaderModel,
     HerdingFilterResult,
+    HoldingRegion,
     evader_jacobians,
     evader_velocity,
     herding_filter,
@@ -187,6 +188,20 @@ class HerdingConfig:
         speed = self.sheep_speed if self.mode == "protect" else self.home_speed
         return EvaderModel(self.repulsion, self.separation, speed)
 
+    def holding_region(self) -> HoldingRegion:
+        """The region where one dog provably holds one sheep, at these settings.
+
+        Returns
+        -------
+        HoldingRegion
+            Built from ``model``, the zone (``zone``, ``R_P``) and the filter's
+            ``d_min``, ``u_max``, ``alpha1``, ``alpha2`` and ``margin``.
+        """
+        return HoldingRegion(
+            self.model, self.zone, R_P=self.R_P, d_min=self.d_min, u_max=self.u_max,
+            alpha1=self.alpha1, alpha2=self.alpha2, margin=self.margin,
+        )  # fmt: skip
+
 
 # --------------------------------------------------------------------------- layouts
 
@@ -341,7 +356,7 @@ def shadow_nominal(
 
     With one dog and one sheep this freezes the dog-sheep vector :math:`x - d`, the strategy
     of the theorem *one dog holds one sheep* (:doc:`/theory/herding`): a dog that starts in
-    :func:`cbfdocs.herding.in_holding_region` and shadows its sheep keeps it out of the zone,
+    :class:`cbfdocs.herding.HoldingRegion` and shadows its sheep keeps it out of the zone,
     and every row of the herding filter holds at its velocity.
 
     Parameters
