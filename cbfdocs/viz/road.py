@@ -16,10 +16,10 @@ from typing import Any
 
 from matplotlib.artist import Artist
 from matplotlib.axes import Axes
-from matplotlib.lines import Line2D
 from matplotlib.patches import Patch, Rectangle
 
 from ..status import SafetyStatus
+from .scene import input_legend_handles, status_legend_handles
 from .style import SCENE_STYLE
 
 __all__ = ["HEADWAY_ALPHA", "LANE_WIDTH", "RoadOverlay"]
@@ -86,20 +86,8 @@ class RoadOverlay:
 
     def add_legend(self) -> None:
         """The legend of the road scene, under the road: cars, headway region, arrows."""
-        handles: list[Any] = [
-            Line2D(
-                [],
-                [],
-                marker="o",
-                linestyle="none",
-                markersize=9,
-                markerfacecolor=s.color,
-                markeredgecolor="black",
-                label=f"ego car: {s.label}",
-            )
-            for s in SafetyStatus
-        ]
         obstacle = SCENE_STYLE["obstacle"]
+        handles = status_legend_handles("ego car", markersize=9)
         handles += [
             Patch(facecolor=obstacle.color, edgecolor=obstacle.edge, label="lead car"),
             Patch(
@@ -107,20 +95,7 @@ class RoadOverlay:
                 alpha=HEADWAY_ALPHA,
                 label="headway region T_h v (status colour)",
             ),
-            Line2D(
-                [],
-                [],
-                color=SCENE_STYLE["nominal"].color,
-                marker=">",
-                label=SCENE_STYLE.input_label("nominal", True),
-            ),
-            Line2D(
-                [],
-                [],
-                color=SCENE_STYLE["filtered"].color,
-                marker=">",
-                label=SCENE_STYLE.input_label("filtered", True),
-            ),
+            *input_legend_handles(acceleration=True),
         ]
         self.ax.legend(
             handles=handles,

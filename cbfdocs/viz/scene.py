@@ -21,7 +21,14 @@ from ..sim import Trajectory
 from ..status import SafetyStatus
 from .style import SCENE_STYLE
 
-__all__ = ["ROBOT_RADIUS", "Scene", "SceneRenderer", "scene_from_trajectory"]
+__all__ = [
+    "ROBOT_RADIUS",
+    "Scene",
+    "SceneRenderer",
+    "input_legend_handles",
+    "scene_from_trajectory",
+    "status_legend_handles",
+]
 
 # Colours and sizes come from the one scene description, cbfdocs.viz.style.SCENE_STYLE,
 # which the in-page explorer reads too.
@@ -174,6 +181,62 @@ def _corridor_fields(traj: Trajectory, k: int) -> dict[str, Any]:
     }
 
 
+def status_legend_handles(noun: str, markersize: float) -> list[Artist]:
+    """One legend marker per safety status, in its colour, labelled ``"<noun>: <status>"``.
+
+    Parameters
+    ----------
+    noun : str
+        What wears the status colour ("robot", "agent", "ego car").
+    markersize : float
+        Marker size (points).
+
+    Returns
+    -------
+    list of matplotlib.artist.Artist
+        Handles for :meth:`matplotlib.axes.Axes.legend`, in the order of
+        :class:`~cbfdocs.status.SafetyStatus`.
+    """
+    return [
+        Line2D(
+            [],
+            [],
+            marker="o",
+            linestyle="none",
+            markersize=markersize,
+            markerfacecolor=status.color,
+            markeredgecolor="black",
+            label=f"{noun}: {status.label}",
+        )
+        for status in SafetyStatus
+    ]
+
+
+def input_legend_handles(acceleration: bool) -> list[Artist]:
+    """Legend arrows of the nominal and the filtered input (velocities or accelerations).
+
+    Parameters
+    ----------
+    acceleration : bool
+        The inputs are accelerations (second-order robots, the cruise control).
+
+    Returns
+    -------
+    list of matplotlib.artist.Artist
+        The two handles, nominal first.
+    """
+    return [
+        Line2D(
+            [],
+            [],
+            color=SCENE_STYLE[name].color,
+            marker=">",
+            label=SCENE_STYLE.input_label(name, acceleration),
+        )
+        for name in ("nominal", "filtered")
+    ]
+
+
 class SceneRenderer:
     """Draws scenes on one axes and updates them in place.
 
@@ -283,37 +346,15 @@ class SceneRenderer:
         if self.has_agents:
             self._add_group_legend()
             return
-        handles: list[Artist] = [
-            Line2D(
-                [],
-                [],
-                marker="o",
-                linestyle="none",
-                markersize=10,
-                markerfacecolor=s.color,
-                markeredgecolor="black",
-                label=f"robot: {s.label}",
-            )
-            for s in SafetyStatus
-        ]
         style = SCENE_STYLE
-        accel = self.has_velocity
+        handles = status_legend_handles("robot", markersize=10)
         handles += [
             Patch(
                 facecolor=OBSTACLE_COLOR, edgecolor=OBSTACLE_EDGE, label=style["obstacle"].label
             ),
             Line2D([], [], color=MARGIN_COLOR, linestyle="--", label=style["margin"].label),
             Line2D([], [], color=TRAIL_COLOR, label=style["trail"].label),
-            Line2D(
-                [], [], color=NOMINAL_COLOR, marker=">", label=style.input_label("nominal", accel)
-            ),
-            Line2D(
-                [],
-                [],
-                color=FILTERED_COLOR,
-                marker=">",
-                label=style.input_label("filtered", accel),
-            ),
+            *input_legend_handles(self.has_velocity),
             Line2D(
                 [],
                 [],
@@ -397,19 +438,7 @@ class SceneRenderer:
         self._group = group
 
     def _add_group_legend(self) -> None:
-        handles: list[Artist] = [
-            Line2D(
-                [],
-                [],
-                marker="o",
-                linestyle="none",
-                markersize=8,
-                markerfacecolor=s.color,
-                markeredgecolor="black",
-                label=f"agent: {s.label}",
-            )
-            for s in SafetyStatus
-        ]
+        handles = status_legend_handles("agent", markersize=8)
         handles += [
             Line2D(
                 [],
