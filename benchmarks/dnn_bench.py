@@ -20,7 +20,7 @@ from cbfdocs.learning import DNN, LeastSquaresAdaptation, NetworkShape
 from cbfdocs.qp import project
 
 from .report import goal_line, say, section, table
-from .timing import Timing, format_seconds, measure, time_each
+from .timing import Timing, format_seconds, measure, measure_pair, time_each
 
 __all__ = ["run_dnn_section"]
 
@@ -73,8 +73,13 @@ class DemoStep:
         project(-phi, A, B, lower=-1.5, upper=1.5)
 
 
-def _parts(net: DNN, wide: bool) -> dict[str, Timing]:
-    """Times of the parts of one step, the demo's way and the plain way."""
+def _parts(net: DNN, wide: bool) -> tuple[dict[str, Timing], float]:
+    """Times of the parts of one step, the demo's way and the plain way, and the speed-up.
+
+    The speed-up is the plain step's time over the demo's: at the default size from
+    alternating rounds of the two (:func:`measure_pair`), at the wide size from single calls
+    (one plain step takes seconds there).
+    """
     demo, plain = DemoStep(net), PlainStep(DNN(net.shape, seed=0))
     phi, J = net.value_and_jacobian(X)
     out = {
@@ -92,11 +97,12 @@ def _parts(net: DNN, wide: bool) -> dict[str, Timing]:
         )
         out["control step, demo's way"] = time_each(demo.step, 5, warmup=1)
         out["control step, plain way"] = time_each(plain.step, 2, warmup=0)
+        speedup = out["control step, plain way"].median / out["control step, demo's way"].median
     else:
         out["Gamma step (explicit inverse)"] = measure(lambda: plain.adapt(J, np.zeros(2)))
-        out["control step, demo's way"] = measure(demo.step)
-        out["control step, plain way"] = measure(plain.step)
-    return out
+        ours, theirs, speedup = measure_pair(demo.step, plain.step)
+        out["control step, demo's way"], out["control step, plain way"] = ours, theirs
+    return out, speedup
 
 
 def run_dnn_section() -> None:
@@ -109,10 +115,9 @@ def run_dnn_section() -> None:
         ("2-64-64-2", NetworkShape(2, 2, 64, 1), True),
     ):
         net = DNN(shape, seed=0)
-        parts = _parts(net, wide)
+        parts, ratio = _parts(net, wide)
         for name, timing in parts.items():
             rows.append([f"{label} (p = {shape.n_params})", name, format_seconds(timing.median)])
-        ratio = parts["control step, plain way"].median / parts["control step, demo's way"].median
         ratios[label] = ratio
         rows.append([f"{label} (p = {shape.n_params})", "speed-up of the step", f"{ratio:.1f}x"])
         memory = 8 * shape.n_params**2 / 1e6

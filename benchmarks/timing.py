@@ -8,7 +8,7 @@ import timeit
 from collections.abc import Callable
 from dataclasses import dataclass
 
-__all__ = ["Timing", "format_seconds", "measure", "time_each"]
+__all__ = ["Timing", "format_seconds", "measure", "measure_pair", "time_each"]
 
 
 @dataclass(frozen=True)
@@ -90,6 +90,48 @@ def measure(
     n_rounds = max(3, min(rounds, affordable))
     totals = timer.repeat(repeat=n_rounds, number=number)
     return Timing(tuple(t / number for t in totals), number)
+
+
+def measure_pair(
+    first: Callable[[], object],
+    second: Callable[[], object],
+    *,
+    rounds: int = 9,
+    min_round_time: float = 0.1,
+) -> tuple[Timing, Timing, float]:
+    """Time two functions in alternating rounds, for a ratio that machine drift does not bias.
+
+    On a shared machine the speed changes over seconds; timing one function and then the
+    other lets that change into their ratio. Here round ``k`` of ``first`` runs right before
+    round ``k`` of ``second``, and the ratio is the median of the per-round ratios.
+
+    Parameters
+    ----------
+    first, second : callable
+        Functions without arguments (each loop is calibrated on its own).
+    rounds : int, optional
+        Rounds of each (at least 3).
+    min_round_time : float, optional
+        Each round's loop runs at least this long (s).
+
+    Returns
+    -------
+    first_timing, second_timing : Timing
+        Seconds per call of every round.
+    ratio : float
+        Median over rounds of ``second``'s time per call over ``first``'s.
+    """
+    timers = [timeit.Timer(f, timer=time.perf_counter) for f in (first, second)]
+    first()
+    second()
+    numbers = [_calibrate(timer, min_round_time)[0] for timer in timers]
+    per_call: tuple[list[float], list[float]] = ([], [])
+    for _ in range(max(3, rounds)):
+        for timer, number, out in zip(timers, numbers, per_call, strict=True):
+            out.append(timer.timeit(number) / number)
+    ratios = [b / a for a, b in zip(*per_call, strict=True)]
+    timings = [Timing(tuple(t), n) for t, n in zip(per_call, numbers, strict=True)]
+    return timings[0], timings[1], statistics.median(ratios)
 
 
 def time_each(func: Callable[[], object], calls: int, *, warmup: int = 10) -> Timing:
