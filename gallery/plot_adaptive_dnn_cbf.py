@@ -566,7 +566,7 @@ assert len(explorer.runs) == 9
 # status, the lead car at the gap :math:`z`, and ahead of the ego car the headway region
 # :math:`T_h v` in the same colour; :math:`h` is the stretch of lane between that region
 # and the lead car. The view ends 135 m ahead: a faster lead car drives out of it, and
-# the gap readout follows it.
+# the road's right edge then says how far ahead it is (as the gap readout does).
 #
 # * **click** or **drag** on the road: put the lead car at that gap, as a car cutting
 #   in. Closer than the headway, no braking within :math:`0.3\,mg` keeps :math:`h \ge

@@ -261,6 +261,20 @@ def test_window_draws_the_cars_and_a_status_coloured_headway_region(window):
     assert np.any(np.all(np.abs(image - target) <= 2, axis=-1)), "no ego car drawn"
 
 
+def test_a_lead_car_beyond_the_view_is_named_at_the_road_edge(window):
+    ahead = window.overlay._ahead
+    window.advance(5)
+    assert not ahead.get_visible()  # the default lead car, 100 m ahead, is in view
+    window.sliders["v_lead"].set_val(30.0)  # faster than the ego car will go: it pulls away
+    window.advance(200)
+    gap = float(window.scenario.x[1])
+    assert gap > window.ax.get_xlim()[1]
+    assert ahead.get_visible() and ahead.get_text() == f"lead car {gap:.0f} m ahead →"
+    mouse(window, "button_press_event", 60.0, 0.0)  # a cut-in brings it back into view
+    window.advance(1)
+    assert not ahead.get_visible()
+
+
 def test_a_click_cuts_in_and_the_filter_brakes_until_the_headway_is_back(window):
     """A lead car 10 m ahead at 21.5 m/s: no input keeps h >= 0; the fallback brakes at the
     force bound while the QP is infeasible, and h is back above 0 within 12 s."""

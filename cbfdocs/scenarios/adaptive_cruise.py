@@ -499,7 +499,9 @@ class AdaptiveCruise(ObstacleCourse):
 
         def overlay(ax: Any, xlim: tuple[float, float], ylim: tuple[float, float]) -> Any:
             road = RoadOverlay(ax, xlim, ylim, legend=False)
-            return lambda k: road.update(headway[k], SafetyStatus(int(traj.status[k])))
+            return lambda k: road.update(
+                headway[k], SafetyStatus(int(traj.status[k])), traj.x[k, 1]
+            )
 
         return animate(
             traj,

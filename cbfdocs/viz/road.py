@@ -76,13 +76,26 @@ class RoadOverlay:
             zorder=1,
         )
         ax.add_patch(self._region)
+        self._view_end = float(xlim[1])
+        # the lead car beyond the view (a faster lead car pulls away): its gap at the edge
+        self._ahead = ax.text(
+            0.99,
+            0.5,
+            "",
+            transform=ax.transAxes,
+            ha="right",
+            va="center",
+            fontsize=SCENE_STYLE.legend_fontsize,
+            visible=False,
+            zorder=5,
+        )
         if legend:
             self.add_legend()
 
     @property
     def artists(self) -> list[Artist]:
         """The artists :meth:`update` changes (for blitting)."""
-        return [self._region]
+        return [self._region, self._ahead]
 
     def add_legend(self) -> None:
         """The legend of the road scene, under the road: cars, headway region, arrows."""
@@ -106,7 +119,7 @@ class RoadOverlay:
             frameon=False,
         )
 
-    def update(self, length: float, status: SafetyStatus) -> list[Artist]:
+    def update(self, length: float, status: SafetyStatus, gap: float = 0.0) -> list[Artist]:
         """Show a headway region of ``length`` metres in the colour of ``status``.
 
         Parameters
@@ -115,6 +128,9 @@ class RoadOverlay:
             :math:`T_h v` (m).
         status : SafetyStatus
             The ego car's status.
+        gap : float, optional
+            The gap :math:`z` to the lead car (m): beyond the view, the road's right edge
+            says how far ahead the lead car is.
 
         Returns
         -------
@@ -123,6 +139,9 @@ class RoadOverlay:
         """
         self._region.set_width(max(0.0, float(length)))
         self._region.set_facecolor(status.color)
+        beyond = float(gap) > self._view_end
+        self._ahead.set_visible(beyond)
+        self._ahead.set_text(f"lead car {float(gap):.0f} m ahead →" if beyond else "")
         return self.artists
 
     def show_scenario(self, scenario: Any) -> list[Artist]:
@@ -138,5 +157,5 @@ class RoadOverlay:
         list of Artist
             The changed artists.
         """
-        scene = scenario.scene()
-        return self.update(scenario.config.headway * float(scenario.x[0]), scene.status)
+        v, z = (float(value) for value in scenario.x)
+        return self.update(scenario.config.headway * v, scenario.scene().status, z)
