@@ -75,6 +75,7 @@ DTYPE = torch.float64
 # time): one thread is fastest, and on a shared machine several threads only spin against
 # each other (measured: a control step takes 8x longer with two threads on two busy cores).
 torch.set_num_threads(1)
+_ONE = torch.ones((), dtype=DTYPE)
 
 
 @dataclass(frozen=True)
@@ -137,10 +138,11 @@ def soft_saturation(y: Any, cap: float) -> Any:
     numpy.ndarray or torch.Tensor
         Same type and shape as ``y``.
     """
-    squared = (
-        (y * y).sum(-1, keepdims=True) if isinstance(y, np.ndarray) else (y * y).sum(-1, True)
-    )
-    return y * (1.0 + squared / (cap * cap)) ** -0.5
+    if isinstance(y, np.ndarray):
+        return y / np.sqrt(1.0 + (y * y).sum(-1, keepdims=True) / (cap * cap))
+    # torch: five autograd nodes (the cost of the Jacobian's reverse pass is per node)
+    squared = (y * y).sum(-1, True)
+    return y * torch.rsqrt(torch.add(_ONE, squared, alpha=1.0 / (cap * cap)))
 
 
 def _affine(W: Any, b: Any, h: Any) -> Any:

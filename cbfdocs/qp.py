@@ -33,6 +33,7 @@ CBF Lab's shortcuts, :func:`closed_form_projection` (exact for one constraint) a
 from __future__ import annotations
 
 import itertools
+import math
 import warnings
 from dataclasses import dataclass
 from enum import Enum
@@ -324,6 +325,10 @@ def _check_problem(u_nom: Any, A: Any, b: Any) -> tuple[np.ndarray, np.ndarray, 
 
 
 def _check_bounds(lower: Any, upper: Any, n_batch: int, n: int) -> tuple[np.ndarray, np.ndarray]:
+    scalar_lo, scalar_hi = _scalar_bound(lower, -math.inf), _scalar_bound(upper, math.inf)
+    if scalar_lo is not None and scalar_hi is not None:  # the usual box: one number a side
+        if scalar_lo < math.inf and scalar_hi > -math.inf and scalar_lo <= scalar_hi:
+            return _constant_row(scalar_lo, n), _constant_row(scalar_hi, n)
     lo = _bound_array(lower, -np.inf, n_batch, n)
     hi = _bound_array(upper, np.inf, n_batch, n)
     if lower is not None and np.any(lo == np.inf):
@@ -339,6 +344,16 @@ def _check_bounds(lower: Any, upper: Any, n_batch: int, n: int) -> tuple[np.ndar
             f"lower must be <= upper componentwise, got lower={shown(lower)}, upper={shown(upper)}"
         )
     return lo, hi
+
+
+def _scalar_bound(bound: Any, default: float) -> float | None:
+    """``bound`` as a float when it is None (then ``default``) or one real number, not NaN;
+    otherwise None (the general checks below handle it and name what is wrong)."""
+    if bound is None:
+        return default
+    if isinstance(bound, int | float) and not isinstance(bound, bool) and bound == bound:
+        return float(bound)
+    return None
 
 
 def _bound_array(bound: Any, default: float, n_batch: int, n: int) -> np.ndarray:
