@@ -145,7 +145,7 @@ def run_config(
     0
     """
     spec = get_demo(name)
-    n_steps = spec.steps if steps is None else steps
+    n_steps = spec.steps_for(config) if steps is None else steps
     if n_steps < 1:
         raise InvalidParameterError(f"--steps={n_steps} is out of range: must be >= 1")
     scenario = spec.make(config)

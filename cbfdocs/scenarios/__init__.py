@@ -13,7 +13,7 @@ from .connectivity import ConnectivityConfig, ConnectivityScenario
 from .double_integrator import DoubleIntegratorConfig, DoubleIntegratorHOCBF
 from .herding import HerdingConfig, HerdingScenario
 from .multi_agent import SCENARIOS as MULTI_AGENT_SCENARIOS
-from .multi_agent import MultiAgentConfig, MultiAgentScenario
+from .multi_agent import MultiAgentConfig, MultiAgentScenario, multi_agent_steps
 from .or_corridor import FILTERS as OR_CORRIDOR_FILTERS
 from .or_corridor import OrCorridor, OrCorridorConfig
 from .point_robot import PointRobot, PointRobotConfig
@@ -82,6 +82,9 @@ class DemoSpec:
         Sliders of ``cbfdocs play``.
     selectors : tuple of SelectorSpec
         Radio buttons of ``cbfdocs play`` (e.g. the scenario dropdown of demo 5).
+    layout_steps : callable, optional
+        The default step limit of a configuration, where it depends on more than the demo
+        (demo 5's shepherding needs longer than its other layouts); None: ``steps``.
     """
 
     name: str
@@ -91,6 +94,22 @@ class DemoSpec:
     steps: int
     sliders: tuple[SliderSpec, ...] = ()
     selectors: tuple[SelectorSpec, ...] = ()
+    layout_steps: Callable[[Any], int] | None = None
+
+    def steps_for(self, config: Any) -> int:
+        """The default step limit of ``cbfdocs run`` for ``config``.
+
+        Parameters
+        ----------
+        config : dataclass instance
+            The demo's configuration.
+
+        Returns
+        -------
+        int
+            ``layout_steps(config)`` if given, else ``steps``.
+        """
+        return self.steps if self.layout_steps is None else self.layout_steps(config)
 
 
 DEMOS: dict[str, DemoSpec] = {
@@ -179,6 +198,7 @@ DEMOS: dict[str, DemoSpec] = {
             SelectorSpec("scenario", MULTI_AGENT_SCENARIOS),
             SelectorSpec("filter", ("decentralized", "centralized", "seed", "robotarium")),
         ),
+        layout_steps=multi_agent_steps,
     ),
     "or-corridor": DemoSpec(
         "or-corridor",

@@ -54,7 +54,10 @@ __all__ = [
     "MultiAgentScenario",
     "broken_rows",
     "flee_nominal",
+    "separation",
     "make_layout",
+    "multi_agent_steps",
+    "shepherd_targets",
 ]
 
 #: The layouts of CBF Lab's dropdown, plus the Robotarium's ellipse swap.
@@ -335,12 +338,309 @@ def make_layout(config: MultiAgentConfig) -> Layout:
 
 # ------------------------------------------------------------------------ shepherding
 
+#: Default step limit of ``cbfdocs run multi-agent`` on every layout but shepherding.
+RUN_STEPS = 600
+#: Simulated time the default step limit gives shepherding (s): the flock of 50 takes longest.
+SHEPHERDING_TIME = 120.0
+
+
+def multi_agent_steps(config: MultiAgentConfig) -> int:
+    """The default step limit of ``cbfdocs run multi-agent`` for a configuration.
+
+    ``RUN_STEPS`` (30 s at the default step), except shepherding, which gets
+    ``SHEPHERDING_TIME`` of simulated time so the default flock is penned before the run stops.
+
+    Parameters
+    ----------
+    config : MultiAgentConfig
+        The configuration.
+
+    Returns
+    -------
+    int
+        The number of steps.
+
+    Examples
+    --------
+    >>> multi_agent_steps(MultiAgentConfig()), multi_agent_steps(
+    ...     MultiAgentConfig(scenario="shepherding"))
+    (600, 2400)
+    """
+    if config.scenario != "shepherding":
+        return RUN_STEPS
+    return max(RUN_STEPS, math.ceil(SHEPHERDING_TIME / config.dt))
+
+
+
 #: Flock agents flee shepherds closer than this many d_safe.
 FLEE_RADIUS = 6.0
+#: A driver stands this fraction of the flight radius behind the flock's edge.
+DRIVE_STANDOFF = 0.2
+#: A collector stands this fraction of the flight radius behind its straggler.
+COLLECT_STANDOFF = 0.3
+#: A shepherd on its way keeps the flock's edge plus this fraction of the flight radius.
+DETOUR = 0.6
+#: Flock mates push each other apart closer than this many d_safe.
+SEPARATION = SPACING
+#: The flock flees at most this fraction of ``u_max``: shepherds are faster (Strömbom's 1.5).
+FLOCK_SPEED = 2.0 / 3.0
+
+
+def gathering_radius(count: int, d_safe: float) -> float:
+    r"""Strömbom's :math:`f(N) = r\,N^{2/3}`: how far from the centre a loose agent may be.
+
+    While every loose agent is within :math:`f(N)` of the loose agents' centre the shepherds
+    drive the flock; otherwise they collect the stragglers first. The interaction distance
+    :math:`r` is :math:`d_{\mathrm{safe}}` here.
+
+    Parameters
+    ----------
+    count : int
+        Number of loose flock agents :math:`N`.
+    d_safe : float
+        Safety distance (m), the interaction distance :math:`r`.
+
+    Returns
+    -------
+    float
+        :math:`f(N)` (m).
+
+    Examples
+    --------
+    >>> round(gathering_radius(27, 0.4), 6)
+    3.6
+    """
+    return d_safe * max(count, 1) ** (2.0 / 3.0)
+
+
+def shepherd_jobs(count: int, stragglers: int) -> np.ndarray:
+    """Which shepherds collect (True) and which drive (False).
+
+    A lone shepherd collects whenever there is a straggler (Strömbom's rule). With several
+    shepherds the first always drives, so the flock keeps moving to the pen, and the others
+    collect, at most one per straggler; the ones left over drive too.
+
+    Parameters
+    ----------
+    count : int
+        Number of shepherds.
+    stragglers : int
+        Number of loose agents farther than :math:`f(N)` from the centre.
+
+    Returns
+    -------
+    numpy.ndarray of bool, shape (count,)
+        True for a collector.
+
+    Examples
+    --------
+    >>> shepherd_jobs(1, 2).tolist(), shepherd_jobs(3, 1).tolist(), shepherd_jobs(2, 0).tolist()
+    ([True], [False, True, False], [False, False])
+    """
+    jobs = np.zeros(count, dtype=bool)
+    if count == 1:
+        jobs[0] = stragglers > 0
+    else:
+        jobs[1 : 1 + stragglers] = True
+    return jobs
+
+
+def behind(points: np.ndarray, away_from: np.ndarray, distance: float) -> np.ndarray:
+    """Points ``distance`` beyond each of ``points``, on the far side from ``away_from``.
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (K, 2)
+        The points to stand behind (m).
+    away_from : numpy.ndarray, shape (2,) or (K, 2)
+        Where the pushes should go (m): the pen for the drive, the centre to collect.
+    distance : float
+        How far behind (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (K, 2)
+        The positions (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> behind(np.array([[1.0, 0.0]]), np.zeros(2), 0.5).tolist()
+    [[1.5, 0.0]]
+    """
+    back = points - away_from
+    norm = np.maximum(np.linalg.norm(back, axis=1, keepdims=True), 1e-9)
+    result: np.ndarray = points + distance * back / norm
+    return result
+
+
+def around_flock(
+    shepherds: np.ndarray, targets: np.ndarray, centre: np.ndarray, ring: float
+) -> np.ndarray:
+    r"""Way points that take the shepherds round the flock instead of through it.
+
+    A shepherd whose straight path to its target passes closer than ``ring`` to the flock's
+    centre heads instead for the point of the circle of radius ``ring`` a sixth of a turn
+    further round, on the side of its target; the others go straight.
+
+    Parameters
+    ----------
+    shepherds, targets : numpy.ndarray, shape (S, 2)
+        Shepherd positions and where each should go (m).
+    centre : numpy.ndarray, shape (2,)
+        The flock's centre (m).
+    ring : float
+        Radius to keep from the centre on the way (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (S, 2)
+        The way points (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> way = around_flock(np.array([[2.0, 0.0]]), np.array([[-2.0, 0.1]]), np.zeros(2), 1.0)
+    >>> bool(way[0, 1] > 0.0)  # round by the side of the target
+    True
+    """
+    path = targets - shepherds
+    along = np.einsum("sd,sd->s", centre - shepherds, path) / np.maximum(
+        np.einsum("sd,sd->s", path, path), 1e-12
+    )
+    nearest = shepherds + np.clip(along, 0.0, 1.0)[:, None] * path
+    offset = shepherds - centre
+    goal = targets - centre
+    keep = np.minimum(ring, 0.9 * np.linalg.norm(goal, axis=1))
+    blocked = np.linalg.norm(nearest - centre, axis=1) < keep
+    inside = np.linalg.norm(offset, axis=1) < keep
+    cross = offset[:, 0] * goal[:, 1] - offset[:, 1] * goal[:, 0]
+    angle = np.arctan2(offset[:, 1], offset[:, 0]) + np.where(cross >= 0, 1.0, -1.0) * math.pi / 3
+    radius = 1.1 * keep[:, None]
+    detour = centre + radius * np.column_stack([np.cos(angle), np.sin(angle)])
+    out = centre + 1.2 * keep[:, None] * offset / np.maximum(np.linalg.norm(offset), 1e-9)
+    result: np.ndarray = np.where(blocked[:, None], np.where(inside[:, None], out, detour), targets)
+    return result
+
+
+def shepherd_targets(
+    shepherds: np.ndarray, loose: np.ndarray, pen: np.ndarray, d_safe: float
+) -> np.ndarray:
+    r"""Where each shepherd goes: drive and collect (after Strömbom et al., 2014).
+
+    Let :math:`\bar x` be the centre of the loose agents and :math:`f(N)` the
+    :func:`gathering_radius`. Agents farther than :math:`f(N)` from :math:`\bar x` are
+    stragglers. A *collector* (see :func:`shepherd_jobs`) stands behind its straggler,
+    opposite the centre, so the straggler flees back to the flock; the stragglers go to the
+    collectors farthest first, each to the nearest free collector. A *driver* stands
+    behind the flock, opposite the pen, side by side with the other drivers, so the flock
+    flees towards the pen. Every shepherd goes round the flock (:func:`around_flock`).
+
+    Parameters
+    ----------
+    shepherds : numpy.ndarray, shape (S, 2)
+        Shepherd positions (m).
+    loose : numpy.ndarray, shape (F, 2)
+        Flock agents not yet in the pen, F >= 1 (m).
+    pen : numpy.ndarray, shape (2,)
+        The pen's centre (m).
+    d_safe : float
+        Safety distance (m); the flight radius is ``FLEE_RADIUS * d_safe``.
+
+    Returns
+    -------
+    numpy.ndarray, shape (S, 2)
+        Way points (m).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> flock = np.array([[0.0, 0.0], [0.5, 0.0], [6.0, 0.0]])  # one straggler at x = 6
+    >>> way = shepherd_targets(np.array([[-3.0, 0.0]]), flock, np.array([0.0, 10.0]), 0.4)
+    >>> bool(way[0, 1] < 0.0)  # round the flock, towards the straggler's far side
+    True
+    """
+    flight = FLEE_RADIUS * d_safe
+    centre = loose.mean(axis=0)
+    distance = np.linalg.norm(loose - centre, axis=1)
+    far = np.argsort(-distance)
+    far = far[distance[far] > gathering_radius(loose.shape[0], d_safe)]
+    jobs = shepherd_jobs(shepherds.shape[0], far.size)
+    core = distance[distance <= gathering_radius(loose.shape[0], d_safe)]
+    spread = max(float(core.max()) if core.size else 0.0, d_safe)
+    drivers = np.flatnonzero(~jobs)
+    way = np.empty_like(shepherds)
+    way[drivers] = _drive_targets(
+        drivers.size, centre, spread + DRIVE_STANDOFF * flight, pen, d_safe
+    )
+    free = list(np.flatnonzero(jobs))
+    for agent in far[: len(free)]:
+        spot = behind(loose[agent][None, :], centre, COLLECT_STANDOFF * flight)[0]
+        pick = min(free, key=lambda s: float(np.linalg.norm(shepherds[s] - spot)))
+        way[pick] = spot
+        free.remove(pick)
+    return around_flock(shepherds, way, centre, spread + DETOUR * flight)
+
+
+def _drive_targets(
+    count: int, centre: np.ndarray, standoff: float, pen: np.ndarray, d_safe: float
+) -> np.ndarray:
+    """``count`` points side by side behind ``centre``, opposite ``pen``, ``SPACING d_safe``
+    apart (the first in the middle)."""
+    ahead = pen - centre
+    ahead = ahead / max(float(np.linalg.norm(ahead)), 1e-9)
+    side = np.array([-ahead[1], ahead[0]])
+    rank = np.arange(max(count, 1))
+    lateral = np.where(rank % 2, 1.0, -1.0) * ((rank + 1) // 2) * SPACING * d_safe
+    result: np.ndarray = centre - standoff * ahead + lateral[:, None] * side
+    return result
+
+
+def separation(flock: np.ndarray, spacing: float) -> np.ndarray:
+    r"""Each agent's push away from flock mates closer than ``spacing``.
+
+    :math:`\sum_{j:\ \|x_i - x_j\| < r} \frac{x_i - x_j}{\|x_i - x_j\|}
+    (1 - \|x_i - x_j\| / r)`, the repulsion of Strömbom's sheep: a pushed agent pushes the
+    next one, so a crowded flock moves as a whole instead of jamming against its barriers.
+
+    Parameters
+    ----------
+    flock : numpy.ndarray, shape (F, 2)
+        Flock positions (m).
+    spacing : float
+        Repulsion range :math:`r` (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (F, 2)
+        The pushes (dimensionless, at most the number of close mates).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> separation(np.array([[0.0, 0.0], [0.5, 0.0]]), 1.0).tolist()
+    [[-0.5, 0.0], [0.5, 0.0]]
+    """
+    push = np.zeros_like(flock)
+    pairs = neighbour_pairs(flock, spacing)
+    if pairs.shape[0] == 0:
+        return push
+    i, j = pairs.T
+    apart = flock[i] - flock[j]
+    distance = np.maximum(np.linalg.norm(apart, axis=1, keepdims=True), 1e-9)
+    along = apart / distance * (1.0 - distance / spacing)
+    np.add.at(push, i, along)
+    np.add.at(push, j, -along)
+    return push
 
 
 def flee_nominal(
-    flock: np.ndarray, shepherds: np.ndarray, radius: float, u_max: float, cohesion: float
+    flock: np.ndarray,
+    shepherds: np.ndarray,
+    radius: float,
+    u_max: float,
+    cohesion: float,
+    spacing: float = 0.0,
 ) -> np.ndarray:
     r"""The flock's nominal inputs: flee the shepherds, stay together.
 
@@ -365,6 +665,9 @@ def flee_nominal(
         Largest speed (m/s).
     cohesion : float
         Cohesion gain :math:`c` (1/s).
+    spacing : float, optional
+        Range of the flock mates' mutual repulsion (m), :func:`separation` times
+        :math:`u_{\max}`; 0 (the default) turns it off.
 
     Returns
     -------
@@ -377,6 +680,8 @@ def flee_nominal(
     u = 3.0 * u_max * (away * weight).sum(axis=1)
     if flock.shape[0]:
         u += cohesion * (flock.mean(axis=0) - flock)
+    if spacing > 0.0:
+        u += u_max * separation(flock, spacing)
     speed = np.linalg.norm(u, axis=1)
     fast = speed > u_max
     u[fast] *= (u_max / speed[fast])[:, None]
@@ -565,33 +870,21 @@ class MultiAgentScenario(AgentGroup):
         flock = x[~shepherd]
         penned = _inside(flock, pen)
         u = np.zeros_like(x)
-        flee = flee_nominal(flock, x[shepherd], FLEE_RADIUS * cfg.d_safe, cfg.u_max, 0.2)
+        flee = flee_nominal(
+            flock,
+            x[shepherd],
+            FLEE_RADIUS * cfg.d_safe,
+            FLOCK_SPEED * cfg.u_max,
+            0.2,
+            SEPARATION * cfg.d_safe,
+        )
         settle = go_to_goals(flock, self.goals[~shepherd], cfg.k, 0.5 * cfg.u_max)
         u[~shepherd] = np.where(penned[:, None], settle, flee)  # penned: move in, make room
         loose = flock[~penned]
         if loose.shape[0]:
-            u[shepherd] = self._drive(x[shepherd], loose, self.goal)
+            targets = shepherd_targets(x[shepherd], loose, self.goal, cfg.d_safe)
+            u[shepherd] = go_to_goals(x[shepherd], targets, 2.0 * cfg.k, cfg.u_max)
         return u
-
-    def _drive(self, shepherds: np.ndarray, loose: np.ndarray, pen: np.ndarray) -> np.ndarray:
-        """Shepherds go behind the loose flock (seen from the pen), around it if needed."""
-        cfg = self.config
-        centre = loose.mean(axis=0)
-        ahead = pen - centre
-        ahead /= max(float(np.linalg.norm(ahead)), 1e-9)
-        spread = max(float(np.linalg.norm(loose - centre, axis=1).max()), cfg.d_safe)
-        standoff = spread + 0.2 * FLEE_RADIUS * cfg.d_safe
-        side = np.array([-ahead[1], ahead[0]])
-        count = shepherds.shape[0]
-        lateral = (np.arange(count) - (count - 1) / 2) * (2 * spread / max(count, 1))
-        targets = centre - standoff * ahead + lateral[:, None] * side
-        offset = shepherds - centre
-        in_front = offset @ ahead > -0.5 * standoff
-        angle = np.arctan2(offset[:, 1], offset[:, 0])
-        turn = np.where(offset @ side >= 0, 1.0, -1.0) * (math.pi / 3)
-        around = centre + standoff * np.column_stack([np.cos(angle + turn), np.sin(angle + turn)])
-        targets = np.where(in_front[:, None], around, targets)
-        return go_to_goals(shepherds, targets, 2.0 * cfg.k, cfg.u_max)
 
     def _filter(self, x: np.ndarray, u_nom: np.ndarray) -> GroupFilterResult:
         """The configured filter, with the speed box inside it or clipped after it."""
@@ -641,8 +934,8 @@ class MultiAgentScenario(AgentGroup):
         """
         cfg = self.config
         push = np.zeros_like(u_nom)
-        if cfg.deadlock == "off":
-            return push, 0
+        if cfg.deadlock == "off" or self.roles is not None:
+            return push, 0  # a flock has no goals of its own to keep right of: it flees
         distance = np.linalg.norm(self.goals - x, axis=1)
         stuck = self._monitor.update(distance, u_nom, result.u) & self.goal_agents
         stuck &= self.cooperative
