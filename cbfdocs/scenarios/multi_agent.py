@@ -518,7 +518,9 @@ def around_flock(
     angle = np.arctan2(offset[:, 1], offset[:, 0]) + np.where(cross >= 0, 1.0, -1.0) * math.pi / 3
     radius = 1.1 * keep[:, None]
     detour = centre + radius * np.column_stack([np.cos(angle), np.sin(angle)])
-    out = centre + 1.2 * keep[:, None] * offset / np.maximum(np.linalg.norm(offset), 1e-9)
+    out = centre + 1.2 * keep[:, None] * offset / np.maximum(
+        np.linalg.norm(offset, axis=1, keepdims=True), 1e-9
+    )
     result: np.ndarray = np.where(blocked[:, None], np.where(inside[:, None], out, detour), targets)
     return result
 
