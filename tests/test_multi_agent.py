@@ -32,6 +32,9 @@ from cbfdocs.scenarios.multi_agent import (
     MultiAgentScenario,
     broken_rows,
     make_layout,
+    multi_agent_steps,
+    shepherd_jobs,
+    shepherd_targets,
 )
 from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
@@ -405,3 +408,65 @@ def test_readouts_have_the_same_names_in_every_layout() -> None:
     pen = MultiAgentScenario(MultiAgentConfig(scenario="shepherding"))
     pen.step()
     assert pen.readouts()["at goal"].endswith("in the pen")
+
+
+# ------------------------------------------------------------------------ shepherding
+
+
+def _herd(n: int, seed: int, strays: bool = False) -> dict:
+    """A shepherding run to the pen (or the default step limit); with ``strays`` three flock
+    agents start 7 m from the flock, in seeded random directions."""
+    config = MultiAgentConfig(scenario="shepherding", n=n, seed=seed)
+    if strays:
+        starts = make_layout(config).starts.copy()
+        angle = np.random.default_rng(seed).uniform(0.0, 2.0 * np.pi, 3)
+        first = n // 10  # the shepherds come first
+        starts[first : first + 3] = 7.0 * np.column_stack([np.cos(angle), np.sin(angle)])
+        config = MultiAgentConfig(
+            scenario="shepherding", n=n, seed=seed, starts=tuple(map(tuple, starts))
+        )
+    herd = MultiAgentScenario(config)
+    return herd.metrics(simulate(herd, multi_agent_steps(config), until=herd.at_goal))
+
+
+@pytest.mark.parametrize(("n", "seed"), [(n, s) for n in (10, 20, 30) for s in (0, 1, 2)])
+def test_shepherds_pen_flocks_of_ten_to_thirty(n, seed) -> None:
+    """Every flock agent ends in the pen, every pairwise barrier kept, within the step limit."""
+    m = _herd(n, seed)
+    assert m["fraction_reached"] == 1.0 and m["stopped"] == "goal", m
+    assert m["violations"] == 0 and m["min_distance"] >= D_SAFE * (1 - 1e-9)
+
+
+@pytest.mark.parametrize(("n", "seed"), [(20, 0), (30, 1)])
+def test_shepherds_pen_a_flock_with_strays(n, seed) -> None:
+    m = _herd(n, seed, strays=True)
+    assert m["fraction_reached"] == 1.0 and m["violations"] == 0, m
+
+
+def test_a_straggler_is_collected_from_behind_and_the_flock_driven_from_behind() -> None:
+    """Strömbom's two jobs: a collector stands beyond the straggler, seen from the flock's
+    centre; a driver stands behind the flock, seen from the pen."""
+    flock = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5], [0.5, 0.5], [0.25, 6.0]])
+    shepherds = np.array([[-2.0, 0.25], [-2.0, 1.0]])
+    pen = np.array([10.0, 0.25])
+    way = shepherd_targets(shepherds, flock, pen, D_SAFE)
+    centre = flock.mean(axis=0)
+    assert way[0, 0] < flock[:, 0].min()  # the driver: behind the flock, away from the pen
+    assert way[1, 1] > flock[4, 1]  # the collector: beyond the straggler
+    assert np.linalg.norm(way[1] - centre) > np.linalg.norm(flock[4] - centre)
+    gathered = shepherd_targets(shepherds, flock[:4], pen, D_SAFE)
+    assert np.all(gathered[:, 0] < flock[:4, 0].min())  # no straggler: both drive
+
+
+def test_shepherd_jobs() -> None:
+    assert shepherd_jobs(1, 0).tolist() == [False] and shepherd_jobs(1, 3).tolist() == [True]
+    assert shepherd_jobs(3, 5).tolist() == [False, True, True]
+    assert shepherd_jobs(4, 1).tolist() == [False, True, False, False]
+
+
+def test_the_cli_gives_shepherding_time_to_pen_the_default_flock(capsys) -> None:
+    assert main(["run", "multi-agent", "--set", "scenario=shepherding", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["fraction_reached"] == 1.0 and report["stopped"] == "goal"
+    assert report["steps"] == multi_agent_steps(MultiAgentConfig(scenario="shepherding"))
+    assert multi_agent_steps(MultiAgentConfig()) == 600  # the other layouts keep theirs
