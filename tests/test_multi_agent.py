@@ -443,11 +443,11 @@ def test_shepherds_pen_a_flock_with_strays(n, seed) -> None:
     assert m["fraction_reached"] == 1.0 and m["violations"] == 0, m
 
 
-def test_a_straggler_is_collected_from_behind_and_the_flock_driven_from_behind() -> None:
+def test_shepherds_collect_a_straggler_from_behind_and_drive_the_flock_from_behind() -> None:
     """Strömbom's two jobs: a collector stands beyond the straggler, seen from the flock's
     centre; a driver stands behind the flock, seen from the pen."""
     flock = np.array([[0.0, 0.0], [0.5, 0.0], [0.0, 0.5], [0.5, 0.5], [0.25, 6.0]])
-    shepherds = np.array([[-2.0, 0.25], [-2.0, 1.0]])
+    shepherds = np.array([[-2.0, 0.25], [1.5, 7.0]])  # the second near the straggler
     pen = np.array([10.0, 0.25])
     way = shepherd_targets(shepherds, flock, pen, D_SAFE)
     centre = flock.mean(axis=0)

@@ -54,9 +54,9 @@ __all__ = [
     "MultiAgentScenario",
     "broken_rows",
     "flee_nominal",
-    "separation",
     "make_layout",
     "multi_agent_steps",
+    "separation",
     "shepherd_targets",
 ]
 
@@ -371,7 +371,6 @@ def multi_agent_steps(config: MultiAgentConfig) -> int:
     return max(RUN_STEPS, math.ceil(SHEPHERDING_TIME / config.dt))
 
 
-
 #: Flock agents flee shepherds closer than this many d_safe.
 FLEE_RADIUS = 6.0
 #: A driver stands this fraction of the flight radius behind the flock's edge.
@@ -521,7 +520,8 @@ def around_flock(
     out = centre + 1.2 * keep[:, None] * offset / np.maximum(
         np.linalg.norm(offset, axis=1, keepdims=True), 1e-9
     )
-    result: np.ndarray = np.where(blocked[:, None], np.where(inside[:, None], out, detour), targets)
+    way = np.where(inside[:, None], out, detour)
+    result: np.ndarray = np.where(blocked[:, None], way, targets)
     return result
 
 
