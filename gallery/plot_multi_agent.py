@@ -107,23 +107,58 @@ for key in (
 # %%
 # Shepherding
 # -----------
-# One shepherd (dark rim) drives nine flock agents into the pen. The flock follows a
-# simple flight rule, :func:`~cbfdocs.scenarios.multi_agent.flee_nominal`: each agent
-# runs from any shepherd closer than :math:`R = 6 d_{safe}`, faster the closer it is,
-# with a weak pull towards the flock's centre. The shepherd aims for a point behind the
-# flock, seen from the pen, and goes round the flock when it is on the wrong side. Every
-# agent, shepherd or not, keeps every pairwise barrier.
+# One shepherd (dark rim) per ten agents drives the flock into the pen. The flock
+# follows a simple flight rule,
+# :func:`~cbfdocs.scenarios.multi_agent.flee_nominal`: each agent runs from any
+# shepherd closer than :math:`R = 6 d_{safe}`, faster the closer it is, at most
+# :math:`2 u_{max}/3` (the shepherds are faster), with a weak pull towards the flock's
+# centre and a push away from flock mates closer than :math:`2.5 d_{safe}` (so a
+# pushed agent pushes the next one instead of jamming). The shepherds follow Strömbom's
+# two rules, :func:`~cbfdocs.scenarios.multi_agent.shepherd_targets`, with the loose
+# agents' centre :math:`\bar x` and :math:`f(N) = d_{safe} N^{2/3}`:
+#
+# * **drive**: while every loose agent is within :math:`f(N)` of :math:`\bar x`, stand
+#   just behind the flock, on the far side from the pen, so the flock flees towards it;
+# * **collect**: an agent farther than :math:`f(N)` is a straggler; stand behind it, on
+#   the far side from :math:`\bar x`, so it flees back to the flock.
+#
+# A lone shepherd switches between the two; with several, the first always drives and
+# the others collect, one straggler each. A shepherd whose path crosses the flock goes
+# round it. Every agent, shepherd or not, keeps every pairwise barrier.
 
 herd = MultiAgentScenario(MultiAgentConfig(scenario="shepherding"))
-herding = simulate(herd, steps=850)
+herding = simulate(herd, steps=1000, until=herd.at_goal)
 herd_metrics = herd.metrics(herding)
 herd_anim = animate(
     herding, max_frames=90, title="Shepherding: one shepherd, nine flock agents"
 )
 print(
     f"penned: {herd_metrics['fraction_reached']:.0%} after "
-    f"{herd_metrics['time_to_all_goals']} s, violations {herd_metrics['violations']}"
+    f"{herd_metrics['time_to_all_goals']:.1f} s, "
+    f"violations {herd_metrics['violations']}"
 )
+
+# %%
+# Larger flocks, one shepherd per ten agents, each run until the flock is penned (or
+# the step limit of ``cbfdocs run``, 120 s of simulated time for shepherding):
+
+herd_rows = []
+for flock_size in (10, 20, 30):
+    herd_config = MultiAgentConfig(scenario="shepherding", n=flock_size)
+    herd_rows.append(run_config("multi-agent", herd_config))
+print(f"{'N':>3} {'shepherds':>9} {'penned':>7} {'time (s)':>9} {'violations':>10}")
+for row in herd_rows:
+    print(
+        f"{row['n']:3d} {row['n'] // 10:9d} {row['fraction_reached']:7.0%} "
+        f"{row['time_to_all_goals']:9.1f} {row['violations']:10d}"
+    )
+    print(f"    {row['command']}")
+
+# sphinx_gallery_start_ignore
+for row in herd_rows:
+    assert row["fraction_reached"] == 1.0 and row["violations"] == 0, row
+    assert row["min_distance"] >= row["d_safe"] * (1 - 1e-9), row
+# sphinx_gallery_end_ignore
 
 # %%
 # The swap's metrics
