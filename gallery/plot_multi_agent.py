@@ -111,9 +111,10 @@ for key in (
 # follows a simple flight rule,
 # :func:`~cbfdocs.scenarios.multi_agent.flee_nominal`: each agent runs from any
 # shepherd closer than :math:`R = 6 d_{safe}`, faster the closer it is, at most
-# :math:`2 u_{max}/3` (the shepherds are faster), with a weak pull towards the flock's
-# centre and a push away from flock mates closer than :math:`2.5 d_{safe}` (so a
-# pushed agent pushes the next one instead of jamming). The shepherds follow Strömbom's
+# :math:`2 u_{max}/3` (the shepherds are faster), with a weak pull towards the centre
+# of its flock mates within :math:`7.5 d_{safe}` (a straggler far from all of them
+# stays put) and a push away from mates closer than :math:`2.5 d_{safe}` (so a pushed
+# agent pushes the next one instead of jamming). The shepherds follow Strömbom's
 # two rules, :func:`~cbfdocs.scenarios.multi_agent.shepherd_targets`, with the loose
 # agents' centre :math:`\bar x` and :math:`f(N) = d_{safe} N^{2/3}`:
 #
@@ -140,7 +141,7 @@ print(
 
 # %%
 # Larger flocks, one shepherd per ten agents, each run until the flock is penned (or
-# the step limit of ``cbfdocs run``, 120 s of simulated time for shepherding):
+# the step limit of ``cbfdocs run``, 180 s of simulated time for shepherding):
 
 herd_rows = []
 for flock_size in (10, 20, 30):

@@ -54,6 +54,7 @@ __all__ = [
     "MultiAgentScenario",
     "broken_rows",
     "flee_nominal",
+    "local_centres",
     "make_layout",
     "multi_agent_steps",
     "separation",
@@ -341,7 +342,7 @@ def make_layout(config: MultiAgentConfig) -> Layout:
 #: Default step limit of ``cbfdocs run multi-agent`` on every layout but shepherding.
 RUN_STEPS = 600
 #: Simulated time the default step limit gives shepherding (s): the flock of 50 takes longest.
-SHEPHERDING_TIME = 120.0
+SHEPHERDING_TIME = 180.0
 
 
 def multi_agent_steps(config: MultiAgentConfig) -> int:
@@ -364,7 +365,7 @@ def multi_agent_steps(config: MultiAgentConfig) -> int:
     --------
     >>> multi_agent_steps(MultiAgentConfig()), multi_agent_steps(
     ...     MultiAgentConfig(scenario="shepherding"))
-    (600, 2400)
+    (600, 3600)
     """
     if config.scenario != "shepherding":
         return RUN_STEPS
@@ -381,6 +382,8 @@ COLLECT_STANDOFF = 0.3
 DETOUR = 0.6
 #: Flock mates push each other apart closer than this many d_safe.
 SEPARATION = SPACING
+#: Flock agents are pulled towards the mates closer than this many d_safe.
+COHESION_RANGE = 7.5
 #: The flock flees at most this fraction of ``u_max``: shepherds are faster (Strömbom's 1.5).
 FLOCK_SPEED = 2.0 / 3.0
 
@@ -636,6 +639,40 @@ def separation(flock: np.ndarray, spacing: float) -> np.ndarray:
     return push
 
 
+def local_centres(flock: np.ndarray, radius: float) -> np.ndarray:
+    """Each agent's local centre: the mean of itself and its flock mates within ``radius``.
+
+    Parameters
+    ----------
+    flock : numpy.ndarray, shape (F, 2)
+        Flock positions (m).
+    radius : float
+        Neighbourhood radius (m).
+
+    Returns
+    -------
+    numpy.ndarray, shape (F, 2)
+        The local centres (m); an agent with no mate in range is its own centre.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> local_centres(np.array([[0.0, 0.0], [1.0, 0.0], [9.0, 0.0]]), 2.0).tolist()
+    [[0.5, 0.0], [0.5, 0.0], [9.0, 0.0]]
+    """
+    total = flock.copy()
+    count = np.ones(flock.shape[0])
+    pairs = neighbour_pairs(flock, radius)
+    if pairs.shape[0]:
+        i, j = pairs.T
+        np.add.at(total, i, flock[j])
+        np.add.at(total, j, flock[i])
+        np.add.at(count, i, 1.0)
+        np.add.at(count, j, 1.0)
+    result: np.ndarray = total / count[:, None]
+    return result
+
+
 def flee_nominal(
     flock: np.ndarray,
     shepherds: np.ndarray,
@@ -643,6 +680,7 @@ def flee_nominal(
     u_max: float,
     cohesion: float,
     spacing: float = 0.0,
+    cohesion_range: float | None = None,
 ) -> np.ndarray:
     r"""The flock's nominal inputs: flee the shepherds, stay together.
 
@@ -651,9 +689,11 @@ def flee_nominal(
         u_i = 3 u_{\max} \sum_{s:\ \|x_i - x_s\| < R} \frac{x_i - x_s}{\|x_i - x_s\|}
         \Big(1 - \frac{\|x_i - x_s\|}{R}\Big) + c\,(\bar x - x_i),
 
-    saturated to norm :math:`u_{\max}`, where :math:`\bar x` is the flock's centroid: a
-    repulsion that grows linearly as a shepherd comes closer than :math:`R`, and a weak
-    cohesion (after the flight-and-cohesion rules of Strömbom et al., 2014).
+    plus (if ``spacing`` is given) :math:`u_{\max}` times the :func:`separation` from close
+    flock mates, saturated to norm :math:`u_{\max}`, where :math:`\bar x` is the flock's
+    centroid (or, with ``cohesion_range``, the agent's :func:`local_centres`): a repulsion
+    that grows linearly as a shepherd comes closer than :math:`R`, and a weak cohesion
+    (after the flight, attraction and repulsion rules of Strömbom et al., 2014).
 
     Parameters
     ----------
@@ -670,6 +710,10 @@ def flee_nominal(
     spacing : float, optional
         Range of the flock mates' mutual repulsion (m), :func:`separation` times
         :math:`u_{\max}`; 0 (the default) turns it off.
+    cohesion_range : float, optional
+        Pull towards each agent's :func:`local_centres` within this radius (m), as
+        Strömbom's sheep do, so a straggler far from the others stays where it is until a
+        shepherd collects it; None (the default): towards the whole flock's centroid.
 
     Returns
     -------
@@ -681,7 +725,10 @@ def flee_nominal(
     weight = np.clip(1.0 - distance / radius, 0.0, None) / np.maximum(distance, 1e-9)
     u = 3.0 * u_max * (away * weight).sum(axis=1)
     if flock.shape[0]:
-        u += cohesion * (flock.mean(axis=0) - flock)
+        centre = (
+            flock.mean(axis=0) if cohesion_range is None else local_centres(flock, cohesion_range)
+        )
+        u += cohesion * (centre - flock)
     if spacing > 0.0:
         u += u_max * separation(flock, spacing)
     speed = np.linalg.norm(u, axis=1)
@@ -879,6 +926,7 @@ class MultiAgentScenario(AgentGroup):
             FLOCK_SPEED * cfg.u_max,
             0.2,
             SEPARATION * cfg.d_safe,
+            COHESION_RANGE * cfg.d_safe,
         )
         settle = go_to_goals(flock, self.goals[~shepherd], cfg.k, 0.5 * cfg.u_max)
         u[~shepherd] = np.where(penned[:, None], settle, flee)  # penned: move in, make room
