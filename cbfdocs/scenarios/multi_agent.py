@@ -52,12 +52,16 @@ __all__ = [
     "Layout",
     "MultiAgentConfig",
     "MultiAgentScenario",
+    "around_flock",
+    "behind",
     "broken_rows",
     "flee_nominal",
+    "gathering_radius",
     "local_centres",
     "make_layout",
     "multi_agent_steps",
     "separation",
+    "shepherd_jobs",
     "shepherd_targets",
 ]
 
