@@ -49,6 +49,7 @@ from cbfdocs.scenarios.multi_agent import (
     ROBOTARIUM_PRESET,
     MultiAgentConfig,
     MultiAgentScenario,
+    make_layout,
 )
 from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
@@ -143,14 +144,15 @@ print(
 # Larger flocks, one shepherd per ten agents, each run until the flock is penned (or
 # the step limit of ``cbfdocs run``, 180 s of simulated time for shepherding):
 
-herd_rows = []
+herd_rows, shepherd_counts = [], []
 for flock_size in (10, 20, 30):
     herd_config = MultiAgentConfig(scenario="shepherding", n=flock_size)
     herd_rows.append(run_config("multi-agent", herd_config))
+    shepherd_counts.append(int(make_layout(herd_config).roles.sum()))
 print(f"{'N':>3} {'shepherds':>9} {'penned':>7} {'time (s)':>9} {'violations':>10}")
-for row in herd_rows:
+for row, shepherds in zip(herd_rows, shepherd_counts, strict=True):
     print(
-        f"{row['n']:3d} {row['n'] // 10:9d} {row['fraction_reached']:7.0%} "
+        f"{row['n']:3d} {shepherds:9d} {row['fraction_reached']:7.0%} "
         f"{row['time_to_all_goals']:9.1f} {row['violations']:10d}"
     )
     print(f"    {row['command']}")

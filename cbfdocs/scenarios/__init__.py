@@ -12,6 +12,7 @@ from .adaptive_dnn import AdaptiveDNNConfig, AdaptiveDNNScenario
 from .connectivity import ConnectivityConfig, ConnectivityScenario
 from .double_integrator import DoubleIntegratorConfig, DoubleIntegratorHOCBF
 from .herding import HerdingConfig, HerdingScenario
+from .multi_agent import RUN_STEPS as MULTI_AGENT_RUN_STEPS
 from .multi_agent import SCENARIOS as MULTI_AGENT_SCENARIOS
 from .multi_agent import MultiAgentConfig, MultiAgentScenario, multi_agent_steps
 from .or_corridor import FILTERS as OR_CORRIDOR_FILTERS
@@ -187,7 +188,7 @@ DEMOS: dict[str, DemoSpec] = {
         "Multi-agent collision avoidance: pairwise CBFs, centralised and decentralised",
         MultiAgentConfig,
         MultiAgentScenario,
-        600,
+        MULTI_AGENT_RUN_STEPS,
         (
             SliderSpec("n", 2, 1000, integer=True),
             SliderSpec("d_safe", 0.1, 1.0),
