@@ -456,14 +456,16 @@ for duration, (window, m, infeasible) in losses.items():
 # The preset :class:`cbfdocs.scenarios.adaptive_cruise.AdaptiveCruise` is the adaptive
 # cruise control problem of Ames, Grizzle and Tabuada (CDC 2014): a car of 1650 kg with
 # the rolling resistance :math:`F_r = 0.1 + 5v + 0.25v^2` N follows a lead car at 14 m/s
-# and would like to drive at 24 m/s, with the headway barrier :math:`h = z - 1.8\,v \ge
-# 0`. The same network machinery learns the resistance :math:`f(v) = -F_r(v)/m` online
-# (a network with one input and one output). Here the unknown drift brakes the car, so
-# ignoring it is on the safe side: all three filters keep the headway, and the learned
-# model converges to the true resistance while the car first speeds up, then brakes to
-# follow the lead car at the headway. Each row is a ``cbfdocs run adaptive-cruise`` run
-# (:func:`cbfdocs.cli.run_config`), which stops at its ``duration`` (10 s); the command
-# printed under the table gives the same numbers.
+# and would like to drive at 24 m/s, keeping the time headway :math:`z \ge 1.8\,v` with
+# the braking-aware barrier of the theory page (it reserves the gap the car still
+# loses while braking within its force bound, so the QP is feasible at every safe
+# state). The same network machinery learns the resistance :math:`f(v) = -F_r(v)/m`
+# online (a network with one input and one output). Here the unknown drift brakes the
+# car, so ignoring it is on the safe side: all three filters keep the headway, and the
+# learned model converges to the true resistance while the car first speeds up, then
+# brakes to follow the lead car at the headway. Each row is a
+# ``cbfdocs run adaptive-cruise`` run (:func:`cbfdocs.cli.run_config`), which stops at
+# its ``duration`` (10 s); the command printed under the table gives the same numbers.
 
 from cbfdocs.cli import run_config
 from cbfdocs.scenarios.adaptive_cruise import AdaptiveCruiseConfig
@@ -500,7 +502,9 @@ axes[0].axhline(14.0, color="k", ls=":", lw=1, label="lead car")
 axes[0].axhline(24.0, color="#7f7f7f", ls="--", lw=1, label="desired")
 axes[0].set_ylabel("speed (m/s)")
 axes[0].legend(fontsize=9, ncol=3)
-axes[1].plot(traj.t, traj.h[:, 0], color=COMPARISON_COLORS[0], label="h = z − 1.8 v")
+axes[1].plot(
+    traj.t, traj.h[:, 0], color=COMPARISON_COLORS[0], label="barrier h (braking)"
+)
 axes[1].axhline(
     0.0, color=SafetyStatus.VIOLATED.color, ls=":", lw=1, label="safety limit"
 )
@@ -563,15 +567,16 @@ assert len(explorer.runs) == 9
 #     cbfdocs play adaptive-cruise
 #
 # It draws the lane from above in the ego car's frame: the ego car at 0, coloured by its
-# status, the lead car at the gap :math:`z`, and ahead of the ego car the headway region
-# :math:`T_h v` in the same colour; :math:`h` is the stretch of lane between that region
-# and the lead car. The view ends 135 m ahead: a faster lead car drives out of it, and
-# the road's right edge then says how far ahead it is (as the gap readout does).
+# status, the lead car at the gap :math:`z`, and ahead of the ego car the gap the
+# barrier requires, :math:`T_h v` plus the braking reserve, in the same colour;
+# :math:`h` is the stretch of lane between that region and the lead car. The view ends
+# 135 m ahead: a faster lead car drives out of it, and the road's right edge then says
+# how far ahead it is (as the gap readout does).
 #
 # * **click** or **drag** on the road: put the lead car at that gap, as a car cutting
-#   in. Closer than the headway, no braking within :math:`0.3\,mg` keeps :math:`h \ge
-#   0`: the car turns red, the QP is infeasible, and the fallback brakes at the bound
-#   until the headway is back;
+#   in. Inside the required gap the car is already unsafe (red): the QP is infeasible
+#   while no braking within :math:`0.3\,mg` makes :math:`\dot h \ge -\gamma h`, the
+#   fallback brakes at the bound, and the car is safe again once the gap is back;
 # * **sliders**: the CBF gain :math:`\gamma`, the time headway :math:`T_h`, the lead
 #   car's speed :math:`v_L` and the initial least-squares gain :math:`\gamma_0`
 #   (``gain0``);

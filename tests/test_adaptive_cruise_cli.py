@@ -87,7 +87,9 @@ def test_a_run_stops_at_its_duration_or_at_the_step_limit(capsys):
 @pytest.mark.parametrize(
     ("pair", "named", "valid"),
     [
-        ("mass=0", "mass", "> 0"),
+        ("mass=1e-6", "mass", "[100, 100000]"),
+        ("brake_fraction=1", "brake_fraction", "(0, 1)"),
+        ("barrier=wall", "barrier", "'headway'"),
         ("headway=-1", "headway", "> 0"),
         ("v_lead=-2", "v_lead", ">= 0"),
         ("filter=magic", "filter", "'oracle'"),
@@ -121,7 +123,15 @@ def test_demo_4_refuses_a_network_whose_gain_matrix_would_not_fit_in_memory(caps
 
 def different_value(row) -> str:
     """A valid non-default value of a configuration field, as the command line writes it."""
-    special = {"filter": "oracle", "kappa0": "120", "n_sub": "20", "dt": "0.04", "seed": "3"}
+    special = {
+        "filter": "oracle",
+        "barrier": "headway",
+        "brake_fraction": "0.7",
+        "kappa0": "120",
+        "n_sub": "20",
+        "dt": "0.04",
+        "seed": "3",
+    }
     if row.key in special:
         return special[row.key]
     value = float(row.default)
@@ -135,7 +145,7 @@ def test_every_field_can_be_set_from_the_command_line(capsys):
         text = different_value(row)
         report = run_json(capsys, "--set", f"{row.key}={text}", "--steps", "2")
         shown = report["params"][row.key]
-        expected = text if row.key == "filter" else float(text)
+        expected = text if row.key in ("filter", "barrier") else float(text)
         assert shown == expected and report["command"].endswith("--steps 2"), row.key
 
 
@@ -182,7 +192,8 @@ def run_with_warnings(capsys, *args: str) -> tuple[dict, str]:
 
 def test_warnings_name_a_start_inside_the_headway_and_speeds_beyond_the_bounds(capsys):
     report, err = run_with_warnings(capsys, "--set", "headway=6", "--set", "duration=2")
-    assert "warning: the start violates the headway: h(0) = z0 - headway v0 = -20 m" in err
+    assert "warning: the start violates the braking barrier: h(0) = -20 m < 0" in err
+    assert "(the gap z0 = 100 m is short of 120 m)" in err
     assert report["violations"] > 0 and report["min_h"] == pytest.approx(-20.0)
     # no braking within 0.3 g gives dh/dt >= 20 m/s at first: the QP is infeasible
     assert 0 < report["qp_infeasible_steps"] <= report["violations"]
@@ -230,7 +241,9 @@ def test_window_steps_and_its_readouts_follow_the_car(window):
     v, z = car.x
     assert value_of(window, "speed v") == pytest.approx(v, abs=0.005)
     assert value_of(window, "gap z") == pytest.approx(z, abs=0.05)
-    assert value_of(window, "h = z − T_h v") == pytest.approx(z - 1.8 * v, abs=0.005)
+    assert value_of(window, "barrier h") == pytest.approx(
+        car.config.barrier_value(v, z)[0], abs=0.005
+    )
     assert value_of(window, "resistance F_r") == pytest.approx(car.config.resistance(v), abs=0.05)
     learned = -car.config.mass * float(car.net.value(car.x[:1])[0])
     assert value_of(window, "learned −mΦ(v)") == pytest.approx(learned, abs=0.05)
@@ -243,7 +256,9 @@ def test_window_draws_the_cars_and_a_status_coloured_headway_region(window):
     window.advance(140)
     car = window.scenario
     region = window.overlay.artists[0]
-    assert region.get_x() == 0.0 and region.get_width() == pytest.approx(1.8 * car.x[0])
+    assert region.get_x() == 0.0
+    assert region.get_width() == pytest.approx(car.config.required_gap(car.x[0]))
+    assert car.config.required_gap(car.x[0]) >= 1.8 * car.x[0]  # headway, then braking
     status_rgb = plt.matplotlib.colors.to_rgb(car.last.status.color)
     assert region.get_facecolor()[:3] == pytest.approx(status_rgb)
     robot = window.renderer._robot
@@ -311,7 +326,8 @@ def test_dragging_the_lead_car_moves_it_and_the_controls_set_the_knobs(window):
     assert car.config.filter == "oracle"
     assert "Add obstacle" not in window.buttons
     window.advance(5)
-    assert value_of(window, "h = z − T_h v") == pytest.approx(car.x[1] - 2.5 * car.x[0], abs=0.01)
+    h, _ = car.config.barrier_value(*car.x)
+    assert value_of(window, "barrier h") == pytest.approx(h, abs=0.01)
     window.reset()
     np.testing.assert_array_equal(car.x, [20.0, 100.0])
 
@@ -348,23 +364,28 @@ def test_live_changes_rebuild_or_reconfigure_what_they_should():
     assert np.all(np.isfinite(traj.x)) and car.metrics(traj)["estimator_bound_violations"] == 0
 
 
-def test_a_feasible_step_from_a_safe_state_stays_safe_over_random_cases():
-    """The discrete guarantee, with the sampling allowance: over seeded random starts, lead
-    speeds, headways and gains, a step that starts with h >= 0 and a feasible QP ends with
-    h >= 0 (adaptive and oracle filters). Large gains approach too fast for the 0.3 g brakes:
-    those runs report infeasible steps, and brake at the bound there."""
+def random_cruise_settings(rng: np.random.Generator) -> dict[str, float]:
+    """A start inside the plain headway, a lead speed, a headway and a gain, at random."""
+    values = {
+        "v0": float(rng.uniform(5.0, 30.0)),
+        "v_lead": float(rng.uniform(0.0, 30.0)),
+        "headway": float(rng.uniform(0.8, 2.5)),
+        "gamma": float(rng.uniform(0.2, 5.0)),
+    }
+    values["z0"] = values["headway"] * values["v0"] + float(rng.uniform(1.0, 60.0))
+    return values
+
+
+def test_the_plain_headway_barrier_fails_where_the_brakes_cannot_save_it():
+    """The plain barrier z - T_h v: a step that starts with h >= 0 and a feasible QP ends with
+    h >= 0 (the sampling allowance), but fast approaches need more than 0.3 g of braking:
+    those runs report infeasible steps and brake at the bound there."""
     rng = np.random.default_rng(4)
     infeasible_runs = 0
     for _ in range(5):
-        values = {
-            "v0": float(rng.uniform(5.0, 30.0)),
-            "v_lead": float(rng.uniform(0.0, 30.0)),
-            "headway": float(rng.uniform(0.8, 2.5)),
-            "gamma": float(rng.uniform(0.2, 5.0)),
-        }
-        z0 = values["headway"] * values["v0"] + float(rng.uniform(1.0, 60.0))
+        values = random_cruise_settings(rng)
         for kind in ("adaptive", "oracle"):
-            config = AdaptiveCruiseConfig(filter=kind, z0=z0, **values)
+            config = AdaptiveCruiseConfig(filter=kind, barrier="headway", **values)
             traj = simulate(AdaptiveCruise(config), 160)
             h, tol = traj.h[:, 0], traj.h_tol[:, 0]
             safe_start = (h[:-1] >= -tol[:-1]) & traj.qp_feasible[:-1]
@@ -373,3 +394,91 @@ def test_a_feasible_step_from_a_safe_state_stays_safe_over_random_cases():
             np.testing.assert_allclose(braking, -config.u_bound)
             infeasible_runs += bool(braking.size)
     assert infeasible_runs > 0  # the sample holds a case the brakes cannot save
+
+
+def test_the_braking_barrier_keeps_every_safe_random_start_safe_with_a_feasible_qp():
+    """The default braking barrier over the same kind of random settings (starts inside it):
+    every step's QP is feasible and h never goes below 0, with every filter."""
+    rng = np.random.default_rng(4)
+    runs = 0
+    while runs < 12:
+        values = random_cruise_settings(rng)
+        if AdaptiveCruiseConfig(**values).barrier_value(values["v0"], values["z0"])[0] < 0:
+            continue  # outside the safe set: nothing to keep
+        kind = ("adaptive", "oracle", "no-model")[runs % 3]
+        car = AdaptiveCruise(AdaptiveCruiseConfig(filter=kind, **values))
+        traj = simulate(car, 160)
+        report = car.metrics(traj)
+        assert report["violations"] == 0 and report["qp_infeasible_steps"] == 0, (kind, values)
+        assert report["min_speed"] >= 0.0
+        runs += 1
+
+
+@pytest.mark.parametrize("kind", ["adaptive", "oracle", "no-model"])
+def test_every_lead_speed_and_slider_end_keeps_the_headway_from_the_default_start(kind):
+    """The whole v_lead range of the window's slider (0 to 30 m/s, a stopped lead car
+    included) and the ends of the gamma and headway sliders, from the default start."""
+    spec = DEMOS[NAME]
+    sliders = {s.key: (s.low, s.high) for s in spec.sliders}
+    cases = [{"v_lead": v} for v in np.linspace(*sliders["v_lead"], 5)]
+    cases += [{"v_lead": 0.0, key: end} for key in ("gamma", "headway") for end in sliders[key]]
+    for case in cases:
+        car = AdaptiveCruise(AdaptiveCruiseConfig(filter=kind, **case))
+        report = car.metrics(simulate(car, 400, until=car.at_goal))
+        assert report["violations"] == 0 and report["min_gap"] > 0.0, case
+        assert report["qp_infeasible_steps"] == 0 and report["min_speed"] >= 0.0, case
+
+
+def test_full_braking_satisfies_the_braking_row_at_every_safe_state():
+    """Compatibility: at random safe states, with random gains and model errors, the row of
+    the braking barrier holds at u = -c m g, by at least the proven margin; the plain
+    barrier's row does not always."""
+    rng = np.random.default_rng(7)
+    plain_fails = checked = 0
+    for _ in range(400):
+        config = AdaptiveCruiseConfig(
+            v_lead=float(rng.uniform(0.0, 30.0)),
+            headway=float(rng.uniform(0.5, 3.0)),
+            gamma=float(rng.uniform(0.1, 20.0)),
+            force_limit=float(rng.uniform(0.1, 0.8)),
+        )
+        if config.compatibility_margin() <= 0.0:
+            continue  # dt too long for this headway and force bound: warned, not proven
+        checked += 1
+        v = float(rng.uniform(0.0, config.v_max))
+        z = config.required_gap(v) + float(rng.exponential(5.0))
+        model, e_bar = float(rng.normal(0.0, 1.0)), float(rng.exponential(0.5))
+        A, b, h = config.headway_row(v, z, model, e_bar)
+        assert h >= -1e-9
+        slack = float(A[0, 0] * -config.u_bound - b[0])
+        assert slack >= config.compatibility_margin() - 1e-9
+        plain = dataclasses.replace(config, barrier="headway")
+        A, b, _ = plain.headway_row(v, z, model, e_bar)
+        plain_fails += float(A[0, 0] * -plain.u_bound) < float(b[0])
+    assert plain_fails > 0 and checked > 300
+
+
+def test_the_default_barrier_is_compatible_over_the_window_sliders():
+    """Every setting the window's sliders reach keeps a positive compatibility margin."""
+    spec = DEMOS[NAME]
+    ends = {s.key: (s.low, s.high) for s in spec.sliders if s.key in ("headway", "v_lead")}
+    for headway in ends["headway"]:
+        for v_lead in ends["v_lead"]:
+            config = AdaptiveCruiseConfig(headway=headway, v_lead=v_lead)
+            assert config.compatibility_margin() > 0.0, (headway, v_lead)
+    short = AdaptiveCruiseConfig(headway=0.5, dt=0.2, gamma=1.0)
+    assert short.compatibility_margin() < 0.0
+    assert any("sampling allowance" in w for w in AdaptiveCruise(short).warnings())
+
+
+def test_a_brake_holds_a_stopped_car_and_never_drives_it_backwards():
+    car = AdaptiveCruise(AdaptiveCruiseConfig(v0=0.3, z0=5.0, v_lead=0.0, barrier="headway"))
+    for _ in range(3):
+        car._advance(-car.config.u_bound)
+    assert car.x[0] == 0.0 and car.x[1] == pytest.approx(5.0, abs=0.05)
+    x_hat = car.estimator.x_hat.copy()
+    assert car._advance(-car.config.u_bound) == 0  # held: no substep moved
+    np.testing.assert_array_equal(car.estimator.x_hat, x_hat)  # the estimator paused
+    assert car._advance(car.config.u_bound) == car.config.n_sub and car.x[0] > 0.0
+    report = car.metrics(simulate(AdaptiveCruise(car.config), 200))
+    assert report["min_speed"] >= 0.0

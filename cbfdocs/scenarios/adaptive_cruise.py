@@ -12,9 +12,25 @@ N s²/m², :math:`v_L = 14` m/s, a desired speed :math:`v_d = 24` m/s and the wh
 bounded by :math:`-0.3\,mg \le u \le 0.3\,mg`. The resistance is unknown to the controller: a
 network :math:`\Phi(v, \hat\theta)` learns the drift :math:`f(v) = -F_r(v)/m` (m/s²) with the
 machinery of demo 4 (:mod:`cbfdocs.learning`). The nominal input drives to :math:`v_d` and
-cancels the learned drift, :math:`u_{\mathrm{nom}} = m\big(k(v_d - v) - \Phi(v)\big)`; the
-headway barrier :math:`h = z - T_h v \ge 0` (time headway :math:`T_h = 1.8` s) is kept by the
-row :math:`\dot h \ge -\gamma h` with the margin of :func:`cbfdocs.adaptive_cbf.model_error_bound`.
+cancels the learned drift, :math:`u_{\mathrm{nom}} = m\big(k(v_d - v) - \Phi(v)\big)`.
+
+Two headway barriers (``--set barrier=...``), kept by the row :math:`\dot h \ge -\gamma h`
+with the margin of :func:`cbfdocs.adaptive_cbf.model_error_bound` and a sampling allowance:
+
+- ``headway``: :math:`h = z - T_h v` (time headway :math:`T_h = 1.8` s). It ignores the force
+  bound: closing in faster than :math:`T_h c g` (about 5.3 m/s) at :math:`h = 0` needs more
+  braking than :math:`c g`, and the QP turns infeasible (shown on the theory page).
+- ``braking`` (the default): :math:`h = z - T_h v - \big((v - v_L - T_h a)^+\big)^2/(2a)`
+  with a planned deceleration :math:`a = \kappa c g`, :math:`0 < \kappa < 1`: the gap still
+  lost while braking at :math:`a` until the closing speed is :math:`T_h a`. Full braking
+  gives :math:`\dot h \ge T_h c g (1 - \kappa)` on the whole safe set
+  (:func:`braking_headway`), so the QP is feasible at every safe state for every
+  :math:`\gamma > 0` whenever the sampling allowance is below that
+  (:meth:`AdaptiveCruiseConfig.compatibility_margin`).
+
+The resistance only resists (:math:`F_r \ge 0` for :math:`v \ge 0`), so every filter takes
+:math:`\min(\Phi + \bar e, 0)` as the worst drift. A brake holds a stopped car: the speed
+never turns negative (the estimator and the learning pause while the car stands still).
 
 The bounds :math:`\bar f = F_r(v_{\max})/m` and :math:`L_f = (f_1 + 2 f_2 v_{\max})/m` hold
 on the operating range :math:`0 \le v \le v_{\max}`, which the run reports it stays in.
@@ -24,8 +40,9 @@ default: the car speeds up, closes in and brakes to follow the lead car at the h
 ``cbfdocs play adaptive-cruise`` draws the lane in the ego car's frame
 (:class:`~cbfdocs.viz.road.RoadOverlay`); a click or a drag on the road puts the lead car at
 that gap, as a car cutting in would. When no input within the force bound keeps the headway
-(a cut-in, or a large ``gamma`` that closes in too fast for 0.3 g of braking), the QP is
-infeasible and the fallback brakes at the bound until the headway is back.
+(a cut-in that starts outside the safe set, or the plain ``headway`` barrier closing in too
+fast for 0.3 g of braking), the QP is infeasible and the fallback is the least-violating
+input within the force bound (it brakes at the bound until the headway is back).
 """
 
 from __future__ import annotations
@@ -47,7 +64,14 @@ from ..learning import (
     NetworkShape,
     estimator_contraction,
 )
-from ..params import NON_NEGATIVE, POSITIVE, check_settings, document_fields, setting
+from ..params import (
+    NON_NEGATIVE,
+    POSITIVE,
+    Interval,
+    check_settings,
+    document_fields,
+    setting,
+)
 from ..qp import project
 from ..sim import StepRecord, Trajectory
 from ..status import SafetyStatus, classify
@@ -56,10 +80,11 @@ from .adaptive_dnn import check_learning_settings
 from .base import ObstacleCourse
 from .rise_observer import FALLBACK_RHO
 
-__all__ = ["AdaptiveCruise", "AdaptiveCruiseConfig"]
+__all__ = ["AdaptiveCruise", "AdaptiveCruiseConfig", "braking_headway"]
 
 GRAVITY = 9.81
 FilterKind = Literal["no-model", "adaptive", "oracle"]
+BarrierKind = Literal["braking", "headway"]
 #: Drawn radius of a car in the window (m).
 CAR_RADIUS = 1.8
 #: Metres drawn per m/s² of acceleration in the window.
@@ -75,7 +100,9 @@ ROAD_VIEW = ((-15.0, 135.0), (-9.0, 9.0))
 class AdaptiveCruiseConfig:
     """Parameters of the adaptive cruise control preset (Ames et al., CDC 2014)."""
 
-    mass: float = setting(1650.0, "float", "mass m > 0 (kg)", valid=POSITIVE)
+    mass: float = setting(
+        1650.0, "float", "mass m in [100, 100000] (kg)", valid=Interval(100.0, 100_000.0)
+    )
     f0: float = setting(0.1, "float", "rolling resistance f0 >= 0 (N)", valid=NON_NEGATIVE)
     f1: float = setting(5.0, "float", "rolling resistance f1 >= 0 (N·s/m)", valid=NON_NEGATIVE)
     f2: float = setting(0.25, "float", "rolling resistance f2 >= 0 (N·s²/m²)", valid=NON_NEGATIVE)
@@ -95,6 +122,18 @@ class AdaptiveCruiseConfig:
     )
     filter: FilterKind = setting(
         "adaptive", "choice", "model of the resistance", choices=("no-model", "adaptive", "oracle")
+    )
+    barrier: BarrierKind = setting(
+        "braking",
+        "choice",
+        "headway barrier: braking (accounts for the force bound) or headway (z - T_h v)",
+        choices=("braking", "headway"),
+    )
+    brake_fraction: float = setting(
+        0.8,
+        "float",
+        "share kappa of the braking bound the braking barrier plans with, 0 < kappa < 1",
+        valid=Interval(0.0, 1.0, low_open=True, high_open=True),
     )
     gamma: float = setting(1.0, "float", "CBF gain gamma > 0, gamma dt <= 1 (1/s)", valid=POSITIVE)
     k: float = setting(0.5, "float", "speed gain k > 0 (1/s)", valid=POSITIVE)
@@ -146,6 +185,191 @@ class AdaptiveCruiseConfig:
     def u_bound(self) -> float:
         """The force bound :math:`c\\,m g` (N)."""
         return self.force_limit * self.mass * GRAVITY
+
+    @property
+    def planned_deceleration(self) -> float:
+        """:math:`a = \\kappa c g`, the deceleration the braking barrier plans with (m/s²);
+        ``inf`` for the plain ``headway`` barrier, which plans none."""
+        if self.barrier == "headway":
+            return math.inf
+        return self.brake_fraction * self.force_limit * GRAVITY
+
+    def barrier_value(self, v: float, z: float) -> tuple[float, float]:
+        """The headway barrier and its slope in the speed at :math:`(v, z)`.
+
+        Parameters
+        ----------
+        v, z : float
+            Speed (m/s) and gap (m).
+
+        Returns
+        -------
+        h : float
+            :math:`h(v, z)` (m).
+        dh_dv : float
+            :math:`\\partial h/\\partial v` (s); :math:`\\partial h/\\partial z = 1`.
+        """
+        return braking_headway(v, z, self.v_lead, self.headway, self.planned_deceleration)
+
+    def headway_row(
+        self, v: float, z: float, model: float, e_bar: float
+    ) -> tuple[np.ndarray, np.ndarray, float]:
+        r"""The filter's row :math:`A u \ge b` at :math:`(v, z)`, and the barrier value.
+
+        .. math::
+
+            \dot h = (v_L - v) + \frac{\partial h}{\partial v}\Big(\frac{u}{m} + f\Big)
+            \ge -\gamma h + \frac{K\Delta t}{2}
+            \quad\text{for every } f \le \min(\Phi + \bar e,\ 0),
+
+        the worst case of a drift within :math:`\bar e` of the model :math:`\Phi` that
+        never pushes the car on (:math:`\partial h/\partial v < 0`).
+
+        Parameters
+        ----------
+        v, z : float
+            Speed (m/s) and gap (m).
+        model : float
+            The filter's model of the drift :math:`f(v)` (m/s²).
+        e_bar : float
+            Bound on the model's error (m/s²).
+
+        Returns
+        -------
+        A : numpy.ndarray, shape (1, 1)
+            Row coefficient (1/kg·s).
+        b : numpy.ndarray, shape (1,)
+            Row bound (m/s).
+        h : float
+            Barrier value (m).
+        """
+        h, slope = self.barrier_value(v, z)
+        worst_drift = min(model + e_bar, 0.0)
+        A = np.array([[slope / self.mass]])
+        b = np.array(
+            [-self.gamma * h - (self.v_lead - v) - slope * worst_drift + self.sampling_allowance()]
+        )
+        return A, b, h
+
+    def required_gap(self, v: Any) -> Any:
+        """The gap at which the barrier is 0 at speed ``v``: :math:`z - h(v, z)` (m).
+
+        Parameters
+        ----------
+        v : float or array_like
+            Speed(s) (m/s).
+
+        Returns
+        -------
+        float or numpy.ndarray
+            The headway region's length, drawn on the road.
+        """
+        speeds = np.asarray(v, dtype=float)
+        gaps = np.array([-self.barrier_value(float(s), 0.0)[0] for s in speeds.ravel()])
+        return gaps.reshape(speeds.shape) if speeds.ndim else float(gaps[0])
+
+    def sampling_allowance(self) -> float:
+        r"""How much the row asks beyond :math:`\dot h \ge -\gamma h` to cover one step.
+
+        With the input held over a step, :math:`|\mathrm d\dot h/\mathrm dt| \le K`,
+
+        .. math::
+
+            K = a_{\max}\Big(1 + \frac{a_{\max}}{a} + c_{\max} L_f\Big), \qquad
+            a_{\max} = c g + \bar f, \quad
+            c_{\max} = T_h + \frac{(v_{\max} - v_L - T_h a)^+}{a}
+
+        (:math:`a_{\max}/a` and the second part of :math:`c_{\max}` vanish for the plain
+        barrier), so asking :math:`\dot h \ge -\gamma h + K\,\Delta t/2` at the sample gives
+        :math:`h_{k+1} \ge (1 - \gamma\Delta t)\,h_k`.
+
+        Returns
+        -------
+        float
+            :math:`K\,\Delta t/2` (m/s).
+        """
+        a_max = self.u_bound / self.mass + self.f_bar
+        a = self.planned_deceleration
+        c_max = self.headway
+        if math.isfinite(a):
+            c_max += max(self.v_max - self.v_lead - self.headway * a, 0.0) / a
+        curvature = a_max / a if math.isfinite(a) else 0.0
+        return 0.5 * self.dt * a_max * (1.0 + curvature + c_max * self.lipschitz)
+
+    def compatibility_margin(self) -> float:
+        r"""What full braking leaves of the row at a safe state, at worst (m/s).
+
+        For the ``braking`` barrier, full braking gives :math:`\dot h \ge T_h c g(1-\kappa)`
+        wherever :math:`h \ge 0` and :math:`v \ge 0`; the row asks for the sampling
+        allowance on top of :math:`-\gamma h \le 0`. A margin :math:`\ge 0` means the QP is
+        feasible at every safe state, for every :math:`\gamma > 0` and every model error
+        (:func:`braking_headway`). The plain ``headway`` barrier has no such bound: its worst
+        case is a closing speed of :math:`v_{\max}` (the margin is then negative).
+
+        Returns
+        -------
+        float
+            :math:`T_h c g (1-\kappa) - K\Delta t/2` for ``braking``;
+            :math:`T_h c g - v_{\max} - K\Delta t/2` for ``headway``.
+        """
+        cg = self.force_limit * GRAVITY
+        if self.barrier == "headway":
+            return self.headway * cg - self.v_max - self.sampling_allowance()
+        return self.headway * cg * (1.0 - self.brake_fraction) - self.sampling_allowance()
+
+
+def braking_headway(
+    v: float, z: float, v_lead: float, headway: float, decel: float
+) -> tuple[float, float]:
+    r"""The braking-aware headway barrier and its slope in the speed.
+
+    .. math::
+
+        h(v, z) = z - T_h v - \frac{\big((v - v_L - T_h a)^+\big)^2}{2a}, \qquad
+        \frac{\partial h}{\partial v} = -T_h - \frac{(v - v_L - T_h a)^+}{a}.
+
+    Braking at :math:`a` from closing speed :math:`w = v - v_L`, the time headway
+    :math:`z - T_h v` keeps falling until :math:`w = T_h a`, by
+    :math:`(w - T_h a)^2/(2a)`: :math:`h \ge 0` says that much gap is still there. The
+    function is :math:`C^1`. With a braking deceleration of at least :math:`c g > a`
+    (:math:`a = \kappa c g`), :math:`\dot h \ge T_h (c g - a)` at every state with
+    :math:`v \ge 0` (both branches: for :math:`s = w - T_h a > 0`,
+    :math:`\dot h \ge -w + (T_h + s/a)\,c g = T_h(c g - a) + s(c g/a - 1)`; otherwise
+    :math:`\dot h \ge -w + T_h c g \ge T_h(c g - a)`). ``decel = inf`` gives the plain time
+    headway :math:`z - T_h v`.
+
+    Parameters
+    ----------
+    v, z : float
+        Speed (m/s) and gap (m).
+    v_lead : float
+        Lead car's speed (m/s).
+    headway : float
+        Time headway :math:`T_h` (s).
+    decel : float
+        Planned deceleration :math:`a > 0` (m/s²), or ``inf``.
+
+    Returns
+    -------
+    h : float
+        Barrier value (m).
+    dh_dv : float
+        :math:`\partial h/\partial v` (s).
+
+    Examples
+    --------
+    A stopped lead car 100 m ahead at 20 m/s, planning with 0.8 of 0.3 g: 11.24 m to spare.
+
+    >>> h, slope = braking_headway(20.0, 100.0, 0.0, 1.8, 0.8 * 0.3 * 9.81)
+    >>> round(h, 2), round(slope, 2)
+    (11.24, -8.49)
+    >>> braking_headway(20.0, 100.0, 0.0, 1.8, float("inf"))
+    (64.0, -1.8)
+    """
+    excess = v - v_lead - headway * decel if math.isfinite(decel) else 0.0
+    excess = max(excess, 0.0)
+    h = z - headway * v - (excess * excess / (2.0 * decel) if excess > 0.0 else 0.0)
+    return h, -headway - (excess / decel if excess > 0.0 else 0.0)
 
 
 #: Configuration fields that rebuild the network, set the least-squares law, the estimator or
@@ -241,16 +465,11 @@ class AdaptiveCruise(ObstacleCourse):
             cfg.filter
         ]
         u_nom = np.array([cfg.mass * (cfg.k * (cfg.v_desired - v) - model)])
-        h = z - cfg.headway * v
-        a_max = cfg.u_bound / cfg.mass + cfg.f_bar
-        allowance = 0.5 * cfg.dt * a_max * (1.0 + cfg.headway * cfg.lipschitz)
         if cfg.filter == "adaptive":
             e_bar = model_error_bound(phi, f_hat, z_bar, cfg.f_bar)
         else:
             e_bar = 0.0
-        margin = cfg.headway * e_bar + (allowance if cfg.filter != "no-model" else 0.0)
-        A = np.array([[-cfg.headway / cfg.mass]])
-        b = np.array([-cfg.gamma * h - (cfg.v_lead - v) + cfg.headway * model + margin])
+        A, b, h = cfg.headway_row(v, z, model, e_bar)
         res = project(u_nom, A, b, lower=-cfg.u_bound, upper=cfg.u_bound)
         feasible = bool(res.feasible)
         if not feasible:  # the least-violating input: the slack weighed in the row's units
@@ -279,29 +498,42 @@ class AdaptiveCruise(ObstacleCourse):
                 "estimation_error": abs(float(self.drift(v)) - float(f_hat[0])),
             },
         )
-        self._advance(float(u[0]))
+        moving = self._advance(float(u[0]))
         speed = abs(float(u[0])) / cfg.mass + cfg.f_bar
         hs = cfg.dt / cfg.n_sub
-        self.z_bound.propagate(self._contraction, cfg.n_sub, hs, cfg.lipschitz, speed)
-        self.adaptation.step(self.net.theta, jacobian, f_hat - phi, cfg.dt)
+        if moving:
+            self.z_bound.propagate(self._contraction, moving, hs, cfg.lipschitz, speed)
+            self.adaptation.step(self.net.theta, jacobian, f_hat - phi, moving * hs)
         self.last = record
         return record
 
-    def _advance(self, u: float) -> None:
+    def _advance(self, u: float) -> int:
+        """Advance the car and the estimator by one step; return the substeps it moved.
+
+        A brake holds a stopped car: when the speed would turn negative it is 0 instead, and
+        while the car stands still the estimator, which measures the speed, pauses.
+        """
         cfg = self.config
         hs = cfg.dt / cfg.n_sub
         v, z = self.x
+        moving = 0
         for _ in range(cfg.n_sub):
+            acceleration = u / cfg.mass + self.drift(v)
+            if v <= 0.0 and acceleration <= 0.0:  # held by the brake
+                v, z = 0.0, z + hs * cfg.v_lead
+                continue
             self.estimator.update(np.array([v]), np.array([u / cfg.mass]), hs)
-            v, z = v + hs * (u / cfg.mass + self.drift(v)), z + hs * (cfg.v_lead - v)
+            v, z = max(v + hs * acceleration, 0.0), z + hs * (cfg.v_lead - v)
+            moving += 1
         self.x = np.array([v, z])
         self.t += cfg.dt
+        return moving
 
     def final_record(self) -> StepRecord:
         """The current state with zero inputs (closes a trajectory)."""
         cfg = self.config
         v, z = self.x
-        h = z - cfg.headway * v
+        h, _ = cfg.barrier_value(float(v), float(z))
         phi = float(self.net.value(self.x[:1])[0])
         f_hat = float(self.estimator.estimate(self.x[:1])[0])
         return StepRecord(
@@ -495,7 +727,7 @@ class AdaptiveCruise(ObstacleCourse):
         from ..viz.animation import animate
         from ..viz.road import RoadOverlay
 
-        headway = self.config.headway * traj.x[:, 0]
+        headway = self.config.required_gap(traj.x[:, 0])
 
         def overlay(ax: Any, xlim: tuple[float, float], ylim: tuple[float, float]) -> Any:
             road = RoadOverlay(ax, xlim, ylim, legend=False)
@@ -542,7 +774,7 @@ class AdaptiveCruise(ObstacleCourse):
             "status": last.status.label,
             "speed v": f"{v:.2f} m/s",
             "gap z": f"{z:.1f} m",
-            "h = z − T_h v": f"{z - cfg.headway * v:+.2f} m",
+            "barrier h": f"{cfg.barrier_value(v, z)[0]:+.2f} m",
             "resistance F_r": f"{float(cfg.resistance(v)):.1f} N",
             "learned −mΦ(v)": f"{learned:.1f} N",
             "time": f"{self.t:.1f} s",
@@ -559,11 +791,27 @@ class AdaptiveCruise(ObstacleCourse):
         """
         cfg = self.config
         out = super().warnings()
-        h0 = cfg.z0 - cfg.headway * cfg.v0
+        h0, _ = cfg.barrier_value(cfg.v0, cfg.z0)
         if h0 < 0:
             out.append(
-                f"the start violates the headway: h(0) = z0 - headway v0 = {h0:.3g} m < 0; "
+                f"the start violates the {cfg.barrier} barrier: h(0) = {h0:.3g} m < 0 "
+                f"(the gap z0 = {cfg.z0:g} m is short of {cfg.required_gap(cfg.v0):.3g} m); "
                 "the filter only lets h recover"
+            )
+        margin = cfg.compatibility_margin()
+        if cfg.barrier == "braking" and margin < 0:
+            out.append(
+                f"the sampling allowance {cfg.sampling_allowance():.3g} m/s exceeds what full "
+                f"braking gives, T_h c g (1 - brake_fraction) = "
+                f"{margin + cfg.sampling_allowance():.3g} m/s: the QP may be infeasible at "
+                "safe states (a smaller dt or brake_fraction restores it)"
+            )
+        if cfg.barrier == "headway":
+            closing = cfg.headway * cfg.force_limit * GRAVITY - cfg.sampling_allowance()
+            out.append(
+                f"barrier=headway ignores the force bound: at h = 0 it asks for more than "
+                f"{cfg.force_limit:g} g of braking once the car closes in faster than "
+                f"{closing:.3g} m/s, and the QP turns infeasible"
             )
         for key in ("v0", "v_desired", "v_lead"):
             value = float(getattr(cfg, key))

@@ -106,7 +106,7 @@ class RoadOverlay:
             Patch(
                 facecolor=SafetyStatus.NOMINAL.color,
                 alpha=HEADWAY_ALPHA,
-                label="headway region T_h v (status colour)",
+                label="gap the barrier requires (status colour)",
             ),
             *input_legend_handles(acceleration=True),
         ]
@@ -158,4 +158,4 @@ class RoadOverlay:
             The changed artists.
         """
         v, z = (float(value) for value in scenario.x)
-        return self.update(scenario.config.headway * v, scenario.scene().status, z)
+        return self.update(scenario.config.required_gap(v), scenario.scene().status, z)
