@@ -270,10 +270,8 @@ def _print_list(demo: str | None) -> None:
 
 
 def _run(args: argparse.Namespace) -> None:
-    save, csv = (
-        check_output_path(option, path)
-        for option, path in (("--save", args.save), ("--csv", args.csv))
-    )
+    save = check_output_path("--save", args.save, suffix=".mp4")
+    csv = check_output_path("--csv", args.csv)
     spec = get_demo(args.demo)
     config = apply_overrides(spec.config_cls(), args.overrides)
     for line in spec.make(config).warnings():
@@ -293,7 +291,7 @@ def _run(args: argparse.Namespace) -> None:
             print(f"{key:24s} {value}")
 
 
-def check_output_path(option: str, path: str | None) -> Path | None:
+def check_output_path(option: str, path: str | None, suffix: str | None = None) -> Path | None:
     """Check, before a run, that an output file can be written where the user asked.
 
     Parameters
@@ -302,6 +300,8 @@ def check_output_path(option: str, path: str | None) -> Path | None:
         The option's name, for the message (``"--save"``).
     path : str or None
         The path given (None: the option was not used).
+    suffix : str, optional
+        The file name's required ending (``".mp4"``: the writer picks the format from it).
 
     Returns
     -------
@@ -311,7 +311,8 @@ def check_output_path(option: str, path: str | None) -> Path | None:
     Raises
     ------
     InvalidParameterError
-        If its directory does not exist or cannot be written, or the path is a directory.
+        If its directory does not exist or cannot be written, the path is a directory, or
+        its name does not end in ``suffix``.
     """
     if path is None:
         return None
@@ -319,6 +320,10 @@ def check_output_path(option: str, path: str | None) -> Path | None:
     folder = out.parent if str(out.parent) else Path(".")
     if out.is_dir():
         raise InvalidParameterError(f"{option} {path}: is a directory, not a file name")
+    if suffix is not None and out.suffix.lower() != suffix:
+        raise InvalidParameterError(
+            f"{option} {path}: the file name must end in {suffix} (e.g. run{suffix})"
+        )
     if not folder.is_dir():
         raise InvalidParameterError(f"{option} {path}: the directory {folder} does not exist")
     if not os.access(folder, os.W_OK):
@@ -353,7 +358,10 @@ def write_csv(traj: Trajectory, path: Path) -> None:
 
     Columns: ``t``, the state ``x0, x1, ...``, ``u_nom0, ...``, ``u0, ...`` (the inputs
     applied from that state; zero on the final row), ``min_h``, ``status``, ``n_active``,
-    ``delta``, ``qp_feasible`` and one ``h<i>`` and ``surface_distance<i>`` per obstacle.
+    ``delta``, ``qp_feasible`` and one ``h<i>`` per barrier column. A group of agents (a
+    state of shape ``(N, 2)`` per row) writes agent ``i``'s coordinate ``j`` as ``x<i>_<j>``
+    (and ``u_nom<i>_<j>``, ``u<i>_<j>``) and its smallest barrier as ``h<i>``; a single robot
+    also gets one ``surface_distance<i>`` per obstacle.
 
     Parameters
     ----------
@@ -365,25 +373,28 @@ def write_csv(traj: Trajectory, path: Path) -> None:
     from .sim import surface_distances
     from .status import SafetyStatus
 
-    n_x, n_u, m = traj.x.shape[1], traj.u.shape[1], traj.h.shape[1]
+    steps = len(traj)
+    x, u_nom, u = (np.asarray(a).reshape(steps, -1) for a in (traj.x, traj.u_nom, traj.u))
+    m = traj.h.shape[1]
+    group = traj.x.ndim == 3
+    surface = np.zeros((steps, 0)) if group else surface_distances(traj)
     header = (
         ["t"]
-        + [f"x{i}" for i in range(n_x)]
-        + [f"u_nom{i}" for i in range(n_u)]
-        + [f"u{i}" for i in range(n_u)]
+        + _column_names("x", traj.x.shape[1:])
+        + _column_names("u_nom", traj.u_nom.shape[1:])
+        + _column_names("u", traj.u.shape[1:])
         + ["min_h", "status", "n_active", "delta", "qp_feasible"]
         + [f"h{i}" for i in range(m)]
-        + [f"surface_distance{i}" for i in range(m)]
+        + [f"surface_distance{i}" for i in range(surface.shape[1])]
     )
-    surface = surface_distances(traj)
     with path.open("w", newline="", encoding="utf-8") as stream:
         writer = csv_module.writer(stream)
         writer.writerow(header)
-        for k in range(len(traj)):
+        for k in range(steps):
             min_h = float(traj.min_h[k])
             writer.writerow(
                 [f"{traj.t[k]:.6g}"]
-                + [f"{v:.9g}" for v in (*traj.x[k], *traj.u_nom[k], *traj.u[k])]
+                + [f"{v:.9g}" for v in (*x[k], *u_nom[k], *u[k])]
                 + [
                     f"{min_h:.9g}" if math.isfinite(min_h) else "",
                     SafetyStatus(int(traj.status[k])).name.lower(),
@@ -393,6 +404,13 @@ def write_csv(traj: Trajectory, path: Path) -> None:
                 ]
                 + [f"{v:.9g}" if math.isfinite(v) else "" for v in (*traj.h[k], *surface[k])]
             )
+
+
+def _column_names(prefix: str, shape: tuple[int, ...]) -> list[str]:
+    """``x0, x1, ...`` for a vector per row; ``x0_0, x0_1, x1_0, ...`` for one per agent."""
+    if len(shape) == 1:
+        return [f"{prefix}{i}" for i in range(shape[0])]
+    return [f"{prefix}{i}_{j}" for i in range(shape[0]) for j in range(shape[1])]
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -32,9 +32,13 @@ CBF Lab's shortcuts, :func:`closed_form_projection` (exact for one constraint) a
 
 from __future__ import annotations
 
+import contextlib
 import itertools
 import math
+import os
+import sys
 import warnings
+from collections.abc import Iterator
 from dataclasses import dataclass
 from enum import Enum
 from functools import cache
@@ -611,7 +615,6 @@ def project_sparse(
     >>> np.round(res.u, 6), bool(res.feasible)
     (array([ 0.25, -0.25]), True)
     """
-    import qpsolvers
     import scipy.sparse as sp
 
     u0 = np.asarray(u_nom, dtype=float)
@@ -631,12 +634,59 @@ def project_sparse(
     if solver not in qpsolvers_backends():
         choices = ", ".join(qpsolvers_backends())
         raise UnknownNameError(f"unknown solver {solver!r}: choose one of {choices}")
-    dense = solver not in qpsolvers.sparse_solvers
+    bounded = bool(np.isfinite(lo).any() or np.isfinite(hi).any())
+    for attempt, (name, options) in enumerate(_sparse_attempts(solver)):
+        if attempt == 1 and not _box_and_rows_feasible(rows, b_, lo, hi):
+            break  # certified: no input meets the rows and the box
+        answer = _sparse_answer(u0, rows, b_, lo, hi, bounded, name, options, tol)
+        if answer is not None:
+            return Projection(answer[0], np.array(True), answer[1], None, name)
+    return Projection(np.full(n, np.nan), np.array(False), np.full(m, np.nan), None, solver)
+
+
+def _sparse_attempts(solver: str) -> list[tuple[str, dict[str, Any]]]:
+    """The backends :func:`project_sparse` asks, in order, with their options.
+
+    First the chosen backend with tight tolerances; if it gives no checked answer and a
+    linear program (HiGHS) finds the rows and the box feasible, the same backend with its
+    own default tolerances (an interior-point method asked for 1e-12 may stop with
+    "insufficient progress" on a well-posed problem), then the dense active-set solver
+    ``daqp``, which is exact. A problem is reported infeasible only when the LP says so or
+    every attempt fails.
+    """
+    attempts = [(solver, _BACKEND_OPTIONS.get(solver, {})), (solver, {})]
+    if solver != "daqp":
+        attempts.append(("daqp", {}))
+    return attempts
+
+
+def _sparse_answer(
+    u0: np.ndarray,
+    rows: Any,
+    b_: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    bounded: bool,
+    solver: str,
+    options: dict[str, Any],
+    tol: float,
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """One backend's answer to a :func:`project_sparse` problem, checked against the rows.
+
+    Returns
+    -------
+    tuple of numpy.ndarray or None
+        The input and the rows' multipliers; None when the backend finds no solution or its
+        answer breaks a row by more than its tolerance, relative to the row's size.
+    """
+    import qpsolvers
+    import scipy.sparse as sp
+
+    n, m = u0.size, b_.size
     P: Any = sp.identity(n, format="csc")
     G: Any = -rows.tocsc() if m else None
-    if dense:
+    if solver not in qpsolvers.sparse_solvers:
         P, G = P.toarray(), None if G is None else G.toarray()
-    bounded = bool(np.isfinite(lo).any() or np.isfinite(hi).any())
     problem = qpsolvers.Problem(
         P,
         -u0,
@@ -645,24 +695,50 @@ def project_sparse(
         lb=lo[0] if bounded else None,
         ub=hi[0] if bounded else None,
     )
-    u = np.full(n, np.nan)
-    lam = np.full(m, np.nan)
     try:
-        solution = _solve_quietly(problem, solver)
+        solution = _solve_quietly(problem, solver, options)
     except Exception:  # a backend that raises on infeasibility reports "no solution"
-        return Projection(u, np.array(False), lam, None, solver)
+        return None
     x = solution.x
     if not solution.found or x is None or not np.isfinite(x).all():
-        return Projection(u, np.array(False), lam, None, solver)
+        return None
     x = np.asarray(x, dtype=float)
-    if m:
-        residual = rows @ x - b_
-        scale = 1.0 + np.abs(b_) + abs(rows) @ np.full(n, np.abs(x).max())
-        if np.any(residual < -_backend_tolerance(solver, tol) * scale):
-            return Projection(u, np.array(False), lam, None, solver)
-        z = solution.z if solution.z is not None else np.zeros(m)
-        lam = np.maximum(np.asarray(z, dtype=float)[:m], 0.0)
-    return Projection(x, np.array(True), lam, None, solver)
+    if not m:
+        return x, np.zeros(0)
+    residual = rows @ x - b_
+    scale = 1.0 + np.abs(b_) + abs(rows) @ np.full(n, np.abs(x).max())
+    if np.any(residual < -_backend_tolerance(solver, tol) * scale):
+        return None
+    z = solution.z if solution.z is not None else np.zeros(m)
+    return x, np.maximum(np.asarray(z, dtype=float)[:m], 0.0)
+
+
+def _box_and_rows_feasible(rows: Any, b_: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Is there an input with ``rows @ u >= b_`` inside the box? (A linear program, HiGHS.)
+
+    Parameters
+    ----------
+    rows : scipy.sparse matrix, shape (m, n)
+        Constraint rows.
+    b_ : numpy.ndarray, shape (m,)
+        Right-hand sides.
+    lo, hi : numpy.ndarray, shape (1, n)
+        Box bounds (infinite where absent).
+
+    Returns
+    -------
+    bool
+        False only when HiGHS proves the set empty.
+    """
+    from scipy.optimize import linprog
+
+    n = rows.shape[1]
+    if not b_.size:
+        return bool(np.all(lo[0] <= hi[0]))
+    bounds = [(None if not np.isfinite(a) else a, None if not np.isfinite(b) else b)
+              for a, b in zip(lo[0], hi[0], strict=True)]  # fmt: skip
+    result = linprog(np.zeros(n), A_ub=-rows, b_ub=-b_, bounds=bounds, method="highs")
+    return bool(result.status != 2)  # 2: infeasible
 
 
 # First-order backends stop at a coarse accuracy by default; ask them for a tight one.
@@ -678,17 +754,64 @@ _BACKEND_OPTIONS: dict[str, dict[str, Any]] = {
 }
 
 
-def _solve_quietly(problem: Any, name: str) -> Any:
+def _solve_quietly(problem: Any, name: str, options: dict[str, Any] | None = None) -> Any:
     """Solve with a backend, without its status warnings (e.g. Clarabel's "AlmostSolved").
 
     Every answer is checked against the rows by the caller, so a backend's own opinion of
-    its accuracy adds nothing but noise on a page or in a terminal.
+    its accuracy adds nothing but noise on a page or in a terminal. ``options`` default to
+    the backend's tight ones (``_BACKEND_OPTIONS``).
     """
     import qpsolvers
 
-    with warnings.catch_warnings():
+    chosen = _BACKEND_OPTIONS.get(name, {}) if options is None else options
+    if name in _CHATTY_BACKENDS:
+        chosen = {**chosen, "verbose": False}
+    with warnings.catch_warnings(), _c_output_to_stderr(name in _CHATTY_BACKENDS):
         warnings.simplefilter("ignore", UserWarning)
-        return qpsolvers.solve_problem(problem, solver=name, **_BACKEND_OPTIONS.get(name, {}))
+        return qpsolvers.solve_problem(problem, solver=name, **chosen)
+
+
+#: Backends whose compiled code prints to standard output even when told to be quiet (osqp:
+#: "Polishing not needed ..."); their output goes to standard error, so that ``--json``
+#: output stays one JSON object.
+_CHATTY_BACKENDS = frozenset({"osqp", "scs"})
+
+
+@contextlib.contextmanager
+def _c_output_to_stderr(active: bool) -> Iterator[None]:
+    """Send what a backend writes to standard output to standard error meanwhile: both
+    what compiled code writes to file descriptor 1 and what goes through ``sys.stdout``."""
+    if not active:
+        yield
+        return
+    sys.stdout.flush()
+    saved = os.dup(1)
+    try:
+        os.dup2(2, 1)
+        with contextlib.redirect_stdout(sys.stderr):  # bindings that print through Python
+            yield
+    finally:
+        _flush_c_streams()  # C's stdout buffer goes out now, to descriptor 2
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+@cache
+def _c_library() -> Any:
+    """The C library of this process (for ``fflush``), or None where it cannot be loaded."""
+    import ctypes
+
+    try:
+        return ctypes.CDLL(None)
+    except OSError:  # pragma: no cover - every POSIX system has one
+        return None
+
+
+def _flush_c_streams() -> None:
+    """``fflush(NULL)``: write out what compiled code left in C's stdio buffers."""
+    library = _c_library()
+    if library is not None:
+        library.fflush(None)
 
 
 def _backend_tolerance(name: str, tol: float) -> float:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 import shlex
 import subprocess
 import sys
@@ -301,6 +302,41 @@ def test_bad_output_paths_are_one_line_and_exit_2_with_nothing_written(tmp_path,
     assert main(["run", "point-robot", "--steps", "5", option, str(tmp_path)]) == 2
     assert "is a directory" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", ["a.txt", "movie", "clip.gif"])
+def test_save_refuses_a_file_name_without_mp4_before_running(tmp_path, capsys, name):
+    assert main(["run", "point-robot", "--save", str(tmp_path / name)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--save" in err and "must end in .mp4" in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("demo", ["multi-agent", "connectivity", "herding", "point-robot"])
+def test_csv_writes_every_demo_with_one_column_per_coordinate(tmp_path, capsys, demo):
+    """Group demos (a state per agent) write x<i>_<j> columns, and the JSON is still printed."""
+    out = tmp_path / "run.csv"
+    assert main(["run", demo, "--steps", "3", "--csv", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    rows = [line.split(",") for line in out.read_text().splitlines()]
+    assert len(rows) == 5 and all(len(row) == len(rows[0]) for row in rows)
+    header = rows[0]
+    n_agents = report["params"].get("n", report["params"].get("n_dogs"))
+    if demo == "point-robot":
+        assert header[1:3] == ["x0", "x1"] and "surface_distance0" in header
+    else:
+        assert header[1] == "x0_0" and "surface_distance0" not in header
+        assert n_agents is None or header.count("x0_0") == 1
+    x = [float(v) for v in rows[1][1 : 1 + sum(h.startswith("x") for h in header)]]
+    assert all(math.isfinite(v) for v in x)
+
+
+def test_json_stays_one_object_with_a_backend_that_prints(capfd):
+    """osqp's compiled code prints ("Polishing not needed ...") to the process's stdout."""
+    args = ["run", "multi-agent", "--set", "filter=centralized", "--set", "backend=osqp"]
+    assert main([*args, "--steps", "10", "--json"]) == 0
+    out = capfd.readouterr().out
+    assert json.loads(out)["params"]["backend"] == "osqp" and out.count("\n") == 1
 
 
 def test_error_messages_print_plain_numbers(capsys):

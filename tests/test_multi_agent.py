@@ -292,6 +292,25 @@ def test_clipping_after_the_centralised_qp_breaks_rows_and_collides() -> None:
     assert reports["clip"]["broken_row_steps"] > 0
     assert reports["clip"]["violations"] > 0 and reports["clip"]["min_distance"] < D_SAFE
     assert reports["clip"]["max_speed"] <= 1.0  # the clip does hold the speed limit
+    # every one of those QPs was feasible: the unclipped QP is feasible on the safe set, and
+    # no backend may answer "infeasible" there (clarabel at 1e-12 once stopped short on 225)
+    assert reports["clip"]["qp_infeasible_steps"] == 0
+    assert reports["qp"]["qp_infeasible_steps"] == 0
+
+
+@pytest.mark.parametrize("backend", ["quadprog", "osqp", "cvxopt"])
+def test_every_backend_gives_the_same_clipped_run(backend) -> None:
+    """The page's table: the same run, whichever backend solves the centralised QPs."""
+    reports = {}
+    for name in ("clarabel", backend):
+        config = MultiAgentConfig(
+            scenario="circle-swap", filter="centralized", limits="clip", backend=name
+        )
+        swarm = MultiAgentScenario(config)
+        reports[name] = swarm.metrics(simulate(swarm, 300))
+    ref, other = reports["clarabel"], reports[backend]
+    assert ref["violations"] == other["violations"] and ref["qp_infeasible_steps"] == 0
+    assert ref["min_distance"] == pytest.approx(other["min_distance"], abs=1e-4)
 
 
 def test_broken_rows_counts_rows_the_inputs_break() -> None:

@@ -14,6 +14,7 @@ from cbfdocs.qp import (
     QPStatus,
     closed_form_projection,
     project,
+    project_sparse,
     qpsolvers_backends,
     sequential_projection,
 )
@@ -458,3 +459,62 @@ def test_backends_take_half_open_boxes_and_a_slack_without_box(backend):
             np.testing.assert_allclose(other.u, exact.u, atol=1e-7)
         slack = project(u_nom, A, b, rho=10.0, solver=backend)
         np.testing.assert_allclose(slack.u, project(u_nom, A, b, rho=10.0).u, atol=1e-7)
+
+
+def random_sparse_problem(
+    rng: np.random.Generator, n: int, m: int, feasible: bool
+) -> tuple[np.ndarray, object, np.ndarray, float]:
+    """Sparse rows around a point of the box (feasible), or with two opposite rows that
+    no input meets (infeasible), and a nominal input far outside."""
+    import scipy.sparse as sp
+
+    u_max = 1.0
+    point = rng.uniform(-u_max, u_max, n)
+    rows = sp.random(m, n, density=min(1.0, 4.0 / n), random_state=rng, format="csr")
+    rows = rows + sp.csr_matrix((np.ones(m), (np.arange(m), rng.integers(0, n, m))), (m, n))
+    b = rows @ point - rng.exponential(0.01, m)
+    if not feasible:
+        k = int(rng.integers(0, n))
+        e = sp.csr_matrix(([1.0, -1.0], ([0, 1], [k, k])), shape=(2, n))
+        rows = sp.vstack([rows, e], format="csr")
+        b = np.append(b, [0.6, -0.4])  # u_k >= 0.6 and u_k <= 0.4
+    return rng.normal(0.0, 3.0, n), rows, b, u_max
+
+
+@pytest.mark.parametrize("solver", ["clarabel", "osqp", "cvxopt", "daqp"])
+def test_project_sparse_answers_feasible_problems_and_certifies_infeasible_ones(solver):
+    """Never a false "infeasible": a feasible problem (a point of the box meets every row)
+    gets a checked answer, whatever the backend; an infeasible one is reported as such."""
+    from scipy.optimize import linprog
+
+    rng = np.random.default_rng(11)
+    for trial in range(12):
+        feasible = trial % 3 != 0
+        u_nom, rows, b, u_max = random_sparse_problem(rng, 30, 40, feasible)
+        res = project_sparse(u_nom, rows, b, lower=-u_max, upper=u_max, solver=solver)
+        assert bool(res.feasible) == feasible, (solver, trial)
+        lp = linprog(np.zeros(30), A_ub=-rows, b_ub=-b, bounds=(-u_max, u_max), method="highs")
+        assert (lp.status == 0) == feasible
+        if feasible:
+            assert np.all(rows @ res.u - b >= -1e-6 * (1 + np.abs(b)))
+            assert np.all(np.abs(res.u) <= u_max + 1e-6)
+
+
+def test_project_sparse_retries_when_the_backend_stops_short(monkeypatch):
+    """A backend that gives up on a feasible problem (clarabel's "insufficient progress" at
+    a tolerance it cannot reach) is asked again: the answer is still found."""
+    import cbfdocs.qp as qp_module
+
+    calls = []
+    real = qp_module._solve_quietly
+
+    def gives_up_once(problem, name, options=None):
+        calls.append((name, options))
+        if len(calls) == 1:
+            raise RuntimeError("insufficient progress")
+        return real(problem, name, options)
+
+    monkeypatch.setattr(qp_module, "_solve_quietly", gives_up_once)
+    u_nom, rows, b, u_max = random_sparse_problem(np.random.default_rng(2), 20, 20, True)
+    res = project_sparse(u_nom, rows, b, lower=-u_max, upper=u_max, solver="clarabel")
+    assert bool(res.feasible) and len(calls) == 2 and calls[1] == ("clarabel", {})
