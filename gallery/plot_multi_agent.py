@@ -270,11 +270,13 @@ print(f"reproduce it: {run_command('multi-agent', collision, steps=300)}")
 # :math:`d_{safe}`. The split's rows only ask each agent to slow its approach, and
 # clipping mostly slows it further, so the decentralised filter happens to survive the
 # clip; the centralised QP moves both agents of a pair at full strength, and a clipped
-# swap collides.
+# swap collides. Every QP of the table was solved (the last column counts steps whose
+# QP had no solution; the QP without the box is feasible on the safe set, and an answer
+# "infeasible" there would be the solver's failure, not the problem's).
 
 print(
     f"{'layout':>12s} {'filter':>14s} {'box':>5s} {'broken rows':>11s} "
-    f"{'violations':>10s} {'min dist':>8s}"
+    f"{'violations':>10s} {'min dist':>8s} {'no QP answer':>12s}"
 )
 cap_runs = {}
 for cap_scenario in ("circle-swap", "crossing"):
@@ -288,7 +290,7 @@ for cap_scenario in ("circle-swap", "crossing"):
             print(
                 f"{cap_scenario:>12s} {cap_filter:>14s} {limits:>5s} "
                 f"{report['broken_row_steps']:11d} {report['violations']:10d} "
-                f"{report['min_distance']:8.3f}"
+                f"{report['min_distance']:8.3f} {report['qp_infeasible_steps']:12d}"
             )
 print("reproduce the collision:")
 print(cap_runs["circle-swap", "centralized", "clip"]["command"])
@@ -298,6 +300,7 @@ assert all(r["broken_row_steps"] == 0 for k, r in cap_runs.items() if k[2] == "q
 assert all(r["violations"] == 0 for k, r in cap_runs.items() if k[2] == "qp")
 clipped_swap = cap_runs["circle-swap", "centralized", "clip"]
 assert clipped_swap["violations"] > 0 and clipped_swap["min_distance"] < 0.4
+assert all(r["qp_infeasible_steps"] == 0 for r in cap_runs.values())
 # sphinx_gallery_end_ignore
 
 
