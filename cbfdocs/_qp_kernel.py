@@ -16,10 +16,32 @@ cost more in call overhead than in arithmetic otherwise.
 
 from __future__ import annotations
 
+import os
+from pathlib import Path
+
 import numpy as np
 from numba import njit
 
-__all__ = ["first_non_finite", "rows_hold", "solve_batch"]
+__all__ = ["compiled_cache_present", "first_non_finite", "rows_hold", "solve_batch"]
+
+
+def compiled_cache_present() -> bool:
+    """Has numba cached this kernel's machine code (so no compilation is ahead)?
+
+    numba writes its cache next to this file (``__pycache__``), or under
+    ``NUMBA_CACHE_DIR`` where that is set; the first run after an install compiles for
+    a while, and the command line says so once.
+
+    Returns
+    -------
+    bool
+        True when an index file of this module's cache is found.
+    """
+    places = [Path(__file__).parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        places.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    return any(any(place.rglob("_qp_kernel.*.nbi")) for place in places if place.is_dir())
+
 
 # Length below which a unit row's part orthogonal to the other active rows counts as zero.
 _SINGULAR = 1e-10

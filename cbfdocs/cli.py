@@ -21,10 +21,11 @@ from typing import Any, NoReturn
 
 import numpy as np
 
+from ._qp_kernel import compiled_cache_present
 from .errors import CbfdocsError, DefectError, InvalidParameterError
 from .params import apply_overrides, changed_settings, config_to_dict, describe
 from .scenarios import DEMOS, get_demo
-from .sim import Trajectory, simulate
+from .sim import ProgressLine, Trajectory, simulate
 
 __all__ = [
     "check_output_path",
@@ -83,7 +84,11 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def run_demo(
-    name: str, overrides: Sequence[str] = (), steps: int | None = None, full: bool = False
+    name: str,
+    overrides: Sequence[str] = (),
+    steps: int | None = None,
+    full: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run a demo as ``cbfdocs run`` does and return the JSON report.
 
@@ -100,6 +105,8 @@ def run_demo(
         Largest number of steps (default: the demo's, enough for its slowest settings).
     full : bool, optional
         Run every step, also after the goal is reached (``--full``).
+    progress : callable, optional
+        Called after every step (see :func:`cbfdocs.sim.simulate`).
 
     Returns
     -------
@@ -108,11 +115,16 @@ def run_demo(
         ``params`` and the demo's metrics. Non-finite numbers are None.
     """
     spec = get_demo(name)
-    return run_config(name, apply_overrides(spec.config_cls(), overrides), steps, full)
+    config = apply_overrides(spec.config_cls(), overrides)
+    return run_config(name, config, steps, full, progress)
 
 
 def run_config(
-    name: str, config: Any, steps: int | None = None, full: bool = False
+    name: str,
+    config: Any,
+    steps: int | None = None,
+    full: bool = False,
+    progress: Callable[[int, int], None] | None = None,
 ) -> dict[str, Any]:
     """Run a demo's configuration exactly as its ``cbfdocs run`` command line does.
 
@@ -129,6 +141,8 @@ def run_config(
         Largest number of steps (default: the demo's).
     full : bool, optional
         Run every step, also after the goal is reached (``--full``).
+    progress : callable, optional
+        Called after every step (see :func:`cbfdocs.sim.simulate`).
 
     Returns
     -------
@@ -149,7 +163,7 @@ def run_config(
     if n_steps < 1:
         raise InvalidParameterError(f"--steps={n_steps} is out of range: must be >= 1")
     scenario = spec.make(config)
-    traj = simulate(scenario, n_steps, until=None if full else scenario.at_goal)
+    traj = simulate(scenario, n_steps, until=None if full else scenario.at_goal, progress=progress)
     report: dict[str, Any] = {
         "demo": name,
         "steps": n_steps,
@@ -276,7 +290,14 @@ def _run(args: argparse.Namespace) -> None:
     config = apply_overrides(spec.config_cls(), args.overrides)
     for line in spec.make(config).warnings():
         print(f"cbfdocs: warning: {line}", file=sys.stderr)
-    report = run_demo(args.demo, args.overrides, args.steps, args.full)
+    at_terminal = sys.stderr.isatty()  # notes for a person waiting, not for logs or tests
+    if at_terminal and not compiled_cache_present():
+        print(
+            "cbfdocs: compiling the QP kernel once (about 20 s); later runs start at once",
+            file=sys.stderr,
+        )
+    progress = ProgressLine() if at_terminal else None
+    report = run_demo(args.demo, args.overrides, args.steps, args.full, progress)
     traj = report.pop("_trajectory")
     scenario = report.pop("_scenario")
     if save is not None:

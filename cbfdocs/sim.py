@@ -16,6 +16,7 @@ from .errors import InvalidParameterError, shown
 from .status import SafetyStatus
 
 __all__ = [
+    "ProgressLine",
     "Scenario",
     "StepRecord",
     "Trajectory",
@@ -218,6 +219,7 @@ def simulate(
     *,
     reset: bool = True,
     until: Callable[[], bool] | None = None,
+    progress: Callable[[int, int], None] | None = None,
 ) -> Trajectory:
     """Run up to ``steps`` steps of ``scenario`` and record them, plus the final state.
 
@@ -232,6 +234,9 @@ def simulate(
     until : callable, optional
         Checked after every step; the run stops as soon as it returns True (for example
         ``scenario.at_goal``), and the trajectory's ``stopped`` says ``"goal"``.
+    progress : callable, optional
+        Called after every step with the steps done and ``steps`` (the CLI's progress line,
+        :class:`ProgressLine`).
 
     Returns
     -------
@@ -255,13 +260,78 @@ def simulate(
         scenario.reset()
     records = []
     stopped = "steps"
-    for _ in range(int(steps)):
+    for done in range(1, int(steps) + 1):
         records.append(scenario.step())
+        if progress is not None:
+            progress(done, int(steps))
         if until is not None and until():
             stopped = "goal"
             break
     records.append(scenario.final_record())
     return Trajectory.from_records(records, scenario.dt, stopped)
+
+
+class ProgressLine:
+    """Progress of a long run on standard error: silent for ``after`` seconds, then a line
+    every ``every`` seconds with the step, the time so far and an estimate of the rest.
+
+    Parameters
+    ----------
+    after : float, optional
+        Seconds of silence first (a short run prints nothing).
+    every : float, optional
+        Seconds between lines.
+    clock : callable, optional
+        Seconds, monotonic (default :func:`time.monotonic`; tests pass their own).
+    write : callable, optional
+        Where a line goes (default: standard error).
+
+    Examples
+    --------
+    >>> ticks = iter(range(0, 100, 3))
+    >>> lines = []
+    >>> line = ProgressLine(after=5.0, every=5.0, clock=lambda: next(ticks), write=lines.append)
+    >>> for k in range(1, 6):
+    ...     line(k, 20)
+    >>> for text in lines:
+    ...     print(text)
+    cbfdocs: step 2 of at most 20, 6 s so far, about 54 s to the limit
+    cbfdocs: step 4 of at most 20, 12 s so far, about 48 s to the limit
+    """
+
+    def __init__(
+        self,
+        after: float = 5.0,
+        every: float = 10.0,
+        clock: Callable[[], float] | None = None,
+        write: Callable[[str], Any] | None = None,
+    ) -> None:
+        import time
+
+        self._clock = clock or time.monotonic
+        self._write = write or _to_stderr
+        self._start = self._clock()
+        self._next = self._start + after
+        self._every = every
+
+    def __call__(self, done: int, total: int) -> None:
+        """Report step ``done`` of at most ``total`` if a line is due."""
+        now = self._clock()
+        if now < self._next:
+            return
+        self._next = now + self._every
+        spent = now - self._start
+        left = spent * (total - done) / max(done, 1)
+        self._write(
+            f"cbfdocs: step {done} of at most {total}, {spent:.0f} s so far, "
+            f"about {left:.0f} s to the limit"
+        )
+
+
+def _to_stderr(line: str) -> None:
+    import sys
+
+    print(line, file=sys.stderr, flush=True)
 
 
 def common_metrics(traj: Trajectory, goal_tol: float) -> dict[str, Any]:

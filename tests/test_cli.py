@@ -425,3 +425,40 @@ def test_a_gallery_row_is_what_its_printed_command_prints(capsys, demo, fields, 
     words = shlex.split(report["command"])
     assert main([*words[1:], "--json"]) == 0
     assert strict_loads(capsys.readouterr().out) == json.loads(json.dumps(shown))
+
+
+def test_list_and_other_demos_never_import_torch():
+    """torch takes seconds to import: only demo 4 and its cruise preset pay for it."""
+    code = (
+        "import sys; from cbfdocs.cli import main; "
+        "main(['list']); main(['list', 'herding']); "
+        "main(['run', 'point-robot', '--steps', '2', '--json']); "
+        "assert 'torch' not in sys.modules, 'torch imported'; "
+        "main(['list', 'adaptive-cruise']); assert 'torch' in sys.modules"
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_a_long_run_reports_its_progress_on_a_terminal(monkeypatch, capsys):
+    """At a terminal, a run prints a progress line once it has taken a few seconds (a fake
+    clock here, so the test does not depend on this machine's speed)."""
+    import cbfdocs.cli as cli_module
+    import cbfdocs.sim as sim_module
+
+    ticks = iter(range(0, 10_000, 2))
+    real = sim_module.ProgressLine
+
+    def fake_clock_line():
+        return real(after=5.0, every=10.0, clock=lambda: float(next(ticks)))
+
+    monkeypatch.setattr(cli_module, "ProgressLine", fake_clock_line)
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main(["run", "point-robot", "--steps", "20", "--set", "goal=9,9", "--json"]) == 0
+    err = capsys.readouterr().err.splitlines()
+    progress = [line for line in err if line.startswith("cbfdocs: step ")]
+    assert progress[0] == "cbfdocs: step 3 of at most 20, 6 s so far, about 34 s to the limit"
+    assert len(progress) == 4  # every 10 s of the fake clock: steps 3, 8, 13, 18
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
+    assert main(["run", "point-robot", "--steps", "20", "--json"]) == 0
+    assert capsys.readouterr().err == ""  # logs and pipes get no progress lines

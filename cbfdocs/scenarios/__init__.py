@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
 from ..errors import UnknownNameError
-from .adaptive_cruise import AdaptiveCruise, AdaptiveCruiseConfig
-from .adaptive_dnn import AdaptiveDNNConfig, AdaptiveDNNScenario
 from .connectivity import ConnectivityConfig, ConnectivityScenario
 from .double_integrator import DoubleIntegratorConfig, DoubleIntegratorHOCBF
 from .herding import HerdingConfig, HerdingScenario
@@ -20,7 +19,34 @@ from .or_corridor import OrCorridor, OrCorridorConfig
 from .point_robot import PointRobot, PointRobotConfig
 from .rise_observer import RiseObserverConfig, RiseObserverScenario
 
-__all__ = ["DEMOS", "DemoSpec", "SelectorSpec", "SliderSpec", "get_demo"]
+__all__ = ["DEMOS", "Deferred", "DemoSpec", "SelectorSpec", "SliderSpec", "get_demo"]
+
+
+@dataclass(frozen=True)
+class Deferred:
+    """A class of a demo module imported on first use (demo 4 needs torch, which takes
+    seconds to import: ``cbfdocs list`` and the other demos never pay for it).
+
+    Attributes
+    ----------
+    module : str
+        Module under :mod:`cbfdocs.scenarios`, e.g. ``"adaptive_dnn"``.
+    name : str
+        The class's name in it.
+    """
+
+    module: str
+    name: str
+
+    def resolve(self) -> Any:
+        """Import the module and return the class.
+
+        Returns
+        -------
+        type
+            The class.
+        """
+        return getattr(importlib.import_module(f"{__name__}.{self.module}"), self.name)
 
 
 @dataclass(frozen=True)
@@ -72,10 +98,10 @@ class DemoSpec:
         Command-line name.
     title : str
         Page title.
-    config_cls : type
-        Its configuration dataclass.
-    make : callable
-        Builds the scenario from a configuration.
+    config_ref : type or Deferred
+        Its configuration dataclass (read it as ``config_cls``).
+    make_ref : callable or Deferred
+        Builds the scenario from a configuration (read it as ``make``).
     steps : int
         Default largest number of steps of ``cbfdocs run`` (which stops at the goal): enough
         for the demo's slowest slider setting on its default layout.
@@ -90,12 +116,24 @@ class DemoSpec:
 
     name: str
     title: str
-    config_cls: type
-    make: Callable[[Any], Any]
+    config_ref: type | Deferred
+    make_ref: Callable[[Any], Any] | Deferred
     steps: int
     sliders: tuple[SliderSpec, ...] = ()
     selectors: tuple[SelectorSpec, ...] = ()
     layout_steps: Callable[[Any], int] | None = None
+
+    @property
+    def config_cls(self) -> type:
+        """The configuration dataclass (imported now if it was deferred)."""
+        ref = self.config_ref
+        return ref.resolve() if isinstance(ref, Deferred) else ref
+
+    @property
+    def make(self) -> Callable[[Any], Any]:
+        """Builds the scenario from a configuration (imported now if it was deferred)."""
+        ref = self.make_ref
+        return ref.resolve() if isinstance(ref, Deferred) else ref
 
     def steps_for(self, config: Any) -> int:
         """The default step limit of ``cbfdocs run`` for ``config``.
@@ -158,8 +196,8 @@ DEMOS: dict[str, DemoSpec] = {
     "adaptive-dnn": DemoSpec(
         "adaptive-dnn",
         "Adaptive deep neural network CBF: online learning and intermittent feedback",
-        AdaptiveDNNConfig,
-        AdaptiveDNNScenario,
+        Deferred("adaptive_dnn", "AdaptiveDNNConfig"),
+        Deferred("adaptive_dnn", "AdaptiveDNNScenario"),
         240,
         (
             SliderSpec("gain0", 0.01, 10.0),
@@ -172,8 +210,8 @@ DEMOS: dict[str, DemoSpec] = {
     "adaptive-cruise": DemoSpec(
         "adaptive-cruise",
         "Adaptive cruise control: a DNN learns the rolling resistance, the headway is kept",
-        AdaptiveCruiseConfig,
-        AdaptiveCruise,
+        Deferred("adaptive_cruise", "AdaptiveCruiseConfig"),
+        Deferred("adaptive_cruise", "AdaptiveCruise"),
         1200,  # the run stops at its duration (10 s = 200 steps); this allows up to 60 s
         (
             SliderSpec("gamma", 0.1, 10.0),
