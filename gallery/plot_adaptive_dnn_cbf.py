@@ -250,8 +250,10 @@ for name in filters:
         f"{name:>9s} {-m['min_h']:10.3f} {m['violations']:10d} {arrival:>8s} "
         f"{m['mean_modification']:11.3f} m/s {m['final_approximation_error']:12.2e}"
     )
-for name in filters:
-    print(f"  {name}: {run_command('adaptive-dnn', AdaptiveDNNConfig(filter=name))}")
+for name in filters:  # --full: every step, as the table ran them (past the goal)
+    filter_config = AdaptiveDNNConfig(filter=name)
+    command = run_command("adaptive-dnn", filter_config, STEPS, full=True)
+    print(f"  {name}: {command}")
 # sphinx_gallery_start_ignore
 assert runs["no-model"][1]["violations"] > 0
 assert runs["adaptive"][1]["violations"] == runs["oracle"][1]["violations"] == 0
@@ -321,7 +323,7 @@ study, study_commands = {}, {}
 early_rows, late_rows = round(3.0 / config.dt), round(2.0 / config.dt)
 for label, change in studies.items():
     study_config = AdaptiveDNNConfig(loss=(), **change)
-    study_commands[label] = run_command("adaptive-dnn", study_config)
+    study_commands[label] = run_command("adaptive-dnn", study_config, STEPS, full=True)
     sim = AdaptiveDNNScenario(study_config)
     traj = simulate(sim, STEPS)
     m = sim.metrics(traj)
@@ -424,7 +426,7 @@ durations = (0.5, 0.75, 3.0, 8.0)
 losses, loss_commands = {}, []
 for duration in durations:
     loss_config = AdaptiveDNNConfig(loss=((6.0, 6.0 + duration),))
-    loss_commands.append(run_command("adaptive-dnn", loss_config, steps=320))
+    loss_commands.append(run_command("adaptive-dnn", loss_config, 320, full=True))
     sim = AdaptiveDNNScenario(loss_config)
     traj = simulate(sim, 320)
     m = sim.metrics(traj)

@@ -212,10 +212,9 @@ for name, m in reports.items():
         f"{m['input_total_variation']:6.3f} "
         f"{m['time_to_goal']:8.2f} {m['lmi_violations']:9d}"
     )
-for name in FILTERS:
-    print(
-        f"{name:15s} {run_command('or-corridor', OrCorridorConfig(filter=name), 300)}"
-    )
+for name in FILTERS:  # --full: every step, as the table ran them (past the goal)
+    command = run_command("or-corridor", OrCorridorConfig(filter=name), 300, full=True)
+    print(f"{name:15s} {command}")
 
 # %%
 # "Jump near" and "TV near" count the steps within 0.25 s of a multiplicity instant. In
@@ -439,7 +438,7 @@ print(
 variant_commands = []
 for ax, (label, change) in zip(axes.ravel(), variants.items(), strict=True):
     variant_config = OrCorridorConfig(**change)
-    variant_commands.append(run_command("or-corridor", variant_config, 300))
+    variant_commands.append(run_command("or-corridor", variant_config, 300, full=True))
     r_ = OrCorridor(variant_config)
     traj = simulate(r_, 300)
     m = r_.metrics(traj)

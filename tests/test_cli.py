@@ -409,6 +409,8 @@ def test_list_shows_defaults_and_units(capsys):
             300,
         ),
         ("adaptive-cruise", {"filter": "no-model"}, 1200),
+        ("adaptive-dnn", {"filter": "no-model"}, -240),  # demo 4's filter table
+        ("or-corridor", {"filter": "softmax"}, -300),  # demo 6's filter table
     ],
 )
 def test_a_gallery_row_is_what_its_printed_command_prints(capsys, demo, fields, steps):
