@@ -23,7 +23,13 @@ import numpy as np
 
 from ._qp_kernel import compiled_cache_present
 from .errors import CbfdocsError, DefectError, InvalidParameterError
-from .params import apply_overrides, changed_settings, config_to_dict, describe
+from .params import (
+    apply_overrides,
+    changed_settings,
+    config_to_dict,
+    describe,
+    preset_notes,
+)
 from .scenarios import DEMOS, get_demo
 from .sim import ProgressLine, Trajectory, simulate
 
@@ -111,7 +117,8 @@ def run_demo(
     Returns
     -------
     dict
-        ``demo``, ``steps``, ``dt``, ``command`` (the command line that reproduces the run),
+        ``demo``, ``steps`` (the largest number of steps), ``steps_run`` (the steps taken),
+        ``dt``, ``command`` (the command line that reproduces the run),
         ``params`` and the demo's metrics. Non-finite numbers are None.
     """
     spec = get_demo(name)
@@ -167,6 +174,7 @@ def run_config(
     report: dict[str, Any] = {
         "demo": name,
         "steps": n_steps,
+        "steps_run": len(traj) - 1,
         "dt": config.dt,
         "command": run_command(name, config, steps, full),
         "params": config_to_dict(config),
@@ -288,6 +296,8 @@ def _run(args: argparse.Namespace) -> None:
     csv = check_output_path("--csv", args.csv)
     spec = get_demo(args.demo)
     config = apply_overrides(spec.config_cls(), args.overrides)
+    for line in preset_notes(spec.config_cls, args.overrides):
+        print(f"cbfdocs: note: {line}", file=sys.stderr)
     for line in spec.make(config).warnings():
         print(f"cbfdocs: warning: {line}", file=sys.stderr)
     at_terminal = sys.stderr.isatty()  # notes for a person waiting, not for logs or tests

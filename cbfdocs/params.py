@@ -45,6 +45,9 @@ __all__ = [
     "format_value",
     "param",
     "parse_value",
+    "preset_notes",
+    "preset_settings",
+    "presets_of",
     "schedule_state",
     "setting",
 ]
@@ -362,7 +365,85 @@ def apply_overrides(config: C, pairs: Iterable[str]) -> C:
                 f"unknown parameter {key!r}: choose one of {', '.join(sorted(fields))}"
             )
         changes[key] = parse_value(key, text, dict(fields[key].metadata))
+    changes = {**preset_settings(type(config), changes), **changes}
     return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+
+
+def presets_of(config_cls: type) -> dict[tuple[str, Any], dict[str, Any]]:
+    """The presets a configuration class declares in its ``PRESETS`` class attribute.
+
+    A preset is a choice that brings its own settings: ``{("scenario", "ong2025"): {"n": 5,
+    ...}}`` says that ``--set scenario=ong2025`` also sets ``n=5`` and the rest, unless the
+    same command line sets them itself.
+
+    Parameters
+    ----------
+    config_cls : type
+        A configuration dataclass.
+
+    Returns
+    -------
+    dict
+        ``(field, value) -> settings``; empty when the class declares none.
+    """
+    return dict(vars(config_cls).get("PRESETS", {}))
+
+
+def preset_settings(config_cls: type, changes: dict[str, Any]) -> dict[str, Any]:
+    """The settings the presets among ``changes`` bring, for the fields ``changes`` leaves.
+
+    Parameters
+    ----------
+    config_cls : type
+        A configuration dataclass.
+    changes : dict
+        Field values given on the command line.
+
+    Returns
+    -------
+    dict
+        Field values of the chosen presets, less those ``changes`` sets itself.
+    """
+    out: dict[str, Any] = {}
+    for (key, value), settings in presets_of(config_cls).items():
+        if changes.get(key, dataclasses.MISSING) == value:
+            out.update({k: v for k, v in settings.items() if k not in changes})
+    return out
+
+
+def preset_notes(config_cls: type, pairs: Iterable[str]) -> list[str]:
+    """One sentence per preset setting that an explicit ``--set`` overrides.
+
+    Parameters
+    ----------
+    config_cls : type
+        A configuration dataclass.
+    pairs : iterable of str
+        The ``KEY=VALUE`` texts of the command line.
+
+    Returns
+    -------
+    list of str
+        For example ``"n=6 overrides the ong2025 preset's n=5"``.
+    """
+    fields = {f.name: f for f in dataclasses.fields(config_cls)}
+    given: dict[str, Any] = {}
+    for pair in pairs:
+        key, _, text = pair.partition("=")
+        if key.strip() in fields:
+            given[key.strip()] = parse_value(key.strip(), text, dict(fields[key.strip()].metadata))
+    notes = []
+    for (key, value), settings in presets_of(config_cls).items():
+        if given.get(key, dataclasses.MISSING) != value:
+            continue
+        for name, preset in settings.items():
+            if name in given and given[name] != preset:
+                kind = fields[name].metadata["kind"]
+                notes.append(
+                    f"{name}={format_value(given[name], kind)} overrides the {value} preset's "
+                    f"{name}={format_value(preset, kind)}"
+                )
+    return notes
 
 
 def config_to_dict(config: Any) -> dict[str, Any]:
@@ -401,12 +482,18 @@ def changed_settings(config: Any) -> list[str]:
     Returns
     -------
     list of str
-        One ``KEY=VALUE`` per field that differs from its default, in field order.
+        One ``KEY=VALUE`` per field that differs from its default, in field order; a field
+        a chosen preset sets (:func:`presets_of`) counts as default at the preset's value.
     """
+    implied: dict[str, Any] = {}
+    for (key, choice), settings in presets_of(type(config)).items():
+        if getattr(config, key) == choice:
+            implied.update(settings)
     out = []
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
-        if f.default is not dataclasses.MISSING and value == f.default:
+        default = implied.get(f.name, f.default)
+        if default is not dataclasses.MISSING and value == default:
             continue
         out.append(f"{f.name}={format_value(value, f.metadata['kind'])}")
     return out

@@ -464,3 +464,62 @@ def test_a_long_run_reports_its_progress_on_a_terminal(monkeypatch, capsys):
     monkeypatch.setattr(sys.stderr, "isatty", lambda: False)
     assert main(["run", "point-robot", "--steps", "20", "--json"]) == 0
     assert capsys.readouterr().err == ""  # logs and pipes get no progress lines
+
+
+@pytest.mark.parametrize(
+    ("args", "steps", "stopped"),
+    [
+        (["adaptive-cruise", "--set", "duration=100"], 2000, "duration"),  # was cut at 60 s
+        (["connectivity", "--set", "scenario=ong2025", "--set", "duration=12"], 1200, "duration"),
+    ],
+)
+def test_a_run_with_a_duration_runs_all_of_it_and_says_so(capsys, args, steps, stopped):
+    assert main(["run", *args, "--json"]) == 0
+    report = strict_loads(capsys.readouterr().out)
+    assert report["steps"] == report["steps_run"] == steps and report["stopped"] == stopped
+
+
+def test_the_report_gives_the_limit_and_the_steps_run(capsys):
+    assert main(["run", "point-robot", "--json"]) == 0
+    report = strict_loads(capsys.readouterr().out)
+    assert report["stopped"] == "goal" and report["steps_run"] < report["steps"] == 3000
+
+
+def test_herding_names_what_its_counts_count_and_refuses_dogs_in_contact(capsys):
+    assert main(["run", "herding", "--steps", "5", "--json"]) == 0
+    report = strict_loads(capsys.readouterr().out)
+    assert "dog_status_counts" in report and "status_counts" not in report
+    assert sum(report["dog_status_counts"].values()) == 5 * report["params"]["n_dogs"]
+    assert main(["run", "herding", "--set", "dogs=0,0;0.1,0"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "dogs 0 and 1 start 0.1 m apart" in err
+
+
+def test_a_preset_brings_its_settings_and_an_explicit_set_wins_and_says_so(capsys):
+    assert (
+        main(["run", "connectivity", "--set", "scenario=ong2025", "--steps", "3", "--json"]) == 0
+    )
+    captured = capsys.readouterr()
+    report = strict_loads(captured.out)
+    assert (report["params"]["n"], report["params"]["delta"], report["params"]["u_max"]) == (
+        5,
+        0.0,
+        None,
+    )
+    assert report["command"] == "cbfdocs run connectivity --set scenario=ong2025 --steps 3"
+    assert captured.err == ""
+    args = ["run", "connectivity", "--set", "scenario=ong2025", "--set", "delta=0.01"]
+    assert main([*args, "--steps", "3", "--json"]) == 0
+    captured = capsys.readouterr()
+    report = strict_loads(captured.out)
+    assert report["params"]["delta"] == 0.01 and report["params"]["n"] == 5
+    assert "note: delta=0.01 overrides the ong2025 preset's delta=0" in captured.err
+    assert report["command"].endswith("--set scenario=ong2025 --set delta=0.01 --steps 3")
+    words = shlex.split(report["command"])  # the command reproduces the run
+    assert main([*words[1:], "--json"]) == 0
+    assert strict_loads(capsys.readouterr().out)["params"] == report["params"]
+    assert (
+        main(["run", "multi-agent", "--set", "scenario=robotarium", "--steps", "2", "--json"]) == 0
+    )
+    params = strict_loads(capsys.readouterr().out)["params"]
+    assert (params["d_safe"], params["u_max"], params["dt"]) == (0.17, 0.2, 0.033)

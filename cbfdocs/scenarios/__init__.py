@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -151,6 +152,16 @@ class DemoSpec:
         return self.steps if self.layout_steps is None else self.layout_steps(config)
 
 
+def _steps_to_duration(config: Any) -> int:
+    """Steps of a run that stops at its ``duration`` (it never stops short of it)."""
+    return max(1, math.ceil(config.duration / config.dt - 1e-9))
+
+
+def _steps_to_run_length(config: Any) -> int:
+    """Steps of a run that stops at its ``run_length`` (connectivity)."""
+    return max(1, math.ceil(config.run_length / config.dt - 1e-9))
+
+
 DEMOS: dict[str, DemoSpec] = {
     "point-robot": DemoSpec(
         "point-robot",
@@ -212,7 +223,7 @@ DEMOS: dict[str, DemoSpec] = {
         "Adaptive cruise control: a DNN learns the rolling resistance, the headway is kept",
         Deferred("adaptive_cruise", "AdaptiveCruiseConfig"),
         Deferred("adaptive_cruise", "AdaptiveCruise"),
-        1200,  # the run stops at its duration (10 s = 200 steps); this allows up to 60 s
+        200,  # the run stops at its duration: 10 s = 200 steps (see layout_steps)
         (
             SliderSpec("gamma", 0.1, 10.0),
             SliderSpec("headway", 0.5, 3.0),
@@ -220,6 +231,7 @@ DEMOS: dict[str, DemoSpec] = {
             SliderSpec("gain0", 0.01, 10.0),
         ),
         (SelectorSpec("filter", ("no-model", "adaptive", "oracle")),),
+        layout_steps=_steps_to_duration,
     ),
     "multi-agent": DemoSpec(
         "multi-agent",
@@ -258,7 +270,7 @@ DEMOS: dict[str, DemoSpec] = {
         "Multi-agent connectivity: matrix CBFs against the scalar lambda_2 CBF",
         ConnectivityConfig,
         ConnectivityScenario,
-        1000,  # the runs stop at their duration: 10 s at dt = 0.01 s
+        1000,  # the runs stop at their duration: 10 s at dt = 0.01 s (see layout_steps)
         (
             SliderSpec("R", 1.0, 3.0),
             SliderSpec("c_alpha", 0.5, 10.0),
@@ -266,6 +278,7 @@ DEMOS: dict[str, DemoSpec] = {
             SliderSpec("n", 3, 20, integer=True),
         ),
         (SelectorSpec("filter", ("mcbf", "scalar-lambda2", "seed-eigenstep")),),
+        layout_steps=_steps_to_run_length,
     ),
     "herding": DemoSpec(
         "herding",

@@ -22,7 +22,7 @@ import dataclasses
 import math
 import time
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -90,6 +90,10 @@ class ConnectivityConfig:
         "layout: spread waypoints, or the authors' example",
         choices=SCENARIOS,
     )
+    #: ``--set scenario=ong2025`` brings the authors' settings (an explicit ``--set`` wins).
+    PRESETS: ClassVar[dict[tuple[str, Any], dict[str, Any]]] = {
+        ("scenario", "ong2025"): {k: v for k, v in ONG2025_PRESET.items() if k != "scenario"}
+    }
     n: int = setting(6, "int", "number of agents N >= 2 (ong2025: 5)", valid=(2, 50))
     R: float = setting(1.3, "float", "communication range R > 0 (m)", valid=POSITIVE)
     eps: float = setting(
@@ -601,6 +605,13 @@ class ConnectivityScenario(AgentGroup):
 
     # ---------------------------------------------------------------------- metrics
 
+    def _stop_reason(self, traj: Trajectory) -> str:
+        """``"duration"`` (the run's length), ``"settled"`` (a team at rest) or ``"steps"``."""
+        if traj.stopped != "goal":
+            return traj.stopped
+        cfg = self.config
+        return "duration" if traj.t[-1] >= cfg.run_length - 0.5 * cfg.dt else "settled"
+
     def metrics(self, traj: Trajectory) -> dict[str, Any]:
         """The demo's metrics of a run (the CLI's ``--json`` fields).
 
@@ -649,5 +660,5 @@ class ConnectivityScenario(AgentGroup):
             "lmi_violated_steps": int(np.sum(lmi < -1e-7 * scale)),
             "lambda_meetings": [round(float(v), 6) for v in meetings],
             "min_edges": int(np.min(extras["n_edges"])),
-            "stopped": traj.stopped,
+            "stopped": self._stop_reason(traj),
         }

@@ -160,6 +160,17 @@ class HerdingConfig:
                 raise InvalidParameterError(
                     f"{name} has {len(given)} points but n_{name}={count}: give one per agent"
                 )
+        if len(self.dogs) >= 2:
+            points = np.asarray(self.dogs, dtype=float)
+            gaps = np.linalg.norm(points[:, None] - points[None], axis=2)
+            gaps[np.diag_indices_from(gaps)] = np.inf
+            first, second = (int(k) for k in np.unravel_index(int(np.argmin(gaps)), gaps.shape))
+            if gaps[first, second] < self.d_safe:
+                i, j = sorted((first, second))
+                raise InvalidParameterError(
+                    f"dogs: dogs {i} and {j} start {gaps[i, j]:.3g} m apart, "
+                    f"closer than d_safe = {self.d_safe:g} m"
+                )
         if self.targets and len(self.targets) != self.n_sheep:
             raise InvalidParameterError(
                 f"targets has {len(self.targets)} points but n_sheep={self.n_sheep}: "
@@ -765,7 +776,8 @@ class HerdingScenario(AgentGroup):
             (smallest dog-dog distance, m; None for one dog), ``final_target_error`` (largest
             distance of a sheep to its target at the end, m; None in ``protect``),
             ``mean_zone_active`` (active zone rows per step), ``max_modification`` (m/s),
-            ``stopped`` and ``status_counts`` (dog-steps per status).
+            ``stopped`` and ``dog_status_counts`` (dog-steps per status: the dogs' filter;
+            the sheep's breaches of the zone are ``breaches``).
         """
         cfg = self.config
         extras = traj.extras
@@ -788,7 +800,9 @@ class HerdingScenario(AgentGroup):
             "mean_zone_active": float(np.mean(extras["n_zone_active"][steps])),
             "max_modification": float(np.max(extras["dog_modification"][steps])),
             "stopped": traj.stopped,
-            "status_counts": {s.name.lower(): int(np.sum(dogs_status == s)) for s in SafetyStatus},
+            "dog_status_counts": {
+                s.name.lower(): int(np.sum(dogs_status == s)) for s in SafetyStatus
+            },
         }
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -96,6 +96,11 @@ class MultiAgentConfig:
     Every field can be set from the command line with ``--set KEY=VALUE``.
     """
 
+    #: ``--set scenario=robotarium`` brings the Robotarium's settings (an explicit ``--set``
+    #: wins).
+    PRESETS: ClassVar[dict[tuple[str, Any], dict[str, Any]]] = {
+        ("scenario", "robotarium"): {k: v for k, v in ROBOTARIUM_PRESET.items() if k != "scenario"}
+    }
     scenario: str = setting(
         "circle-swap", "choice", "layout (CBF Lab's dropdown)", choices=SCENARIOS
     )
