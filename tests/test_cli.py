@@ -507,7 +507,7 @@ def test_a_preset_brings_its_settings_and_an_explicit_set_wins_and_says_so(capsy
         None,
     )
     assert report["command"] == "cbfdocs run connectivity --set scenario=ong2025 --steps 3"
-    assert captured.err == ""
+    assert captured.err.startswith("cbfdocs: warning: delta=0:")  # the authors' LMI margin
     args = ["run", "connectivity", "--set", "scenario=ong2025", "--set", "delta=0.01"]
     assert main([*args, "--steps", "3", "--json"]) == 0
     captured = capsys.readouterr()
@@ -523,3 +523,22 @@ def test_a_preset_brings_its_settings_and_an_explicit_set_wins_and_says_so(capsy
     )
     params = strict_loads(capsys.readouterr().out)["params"]
     assert (params["d_safe"], params["u_max"], params["dt"]) == (0.17, 0.2, 0.033)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["multi-agent", "--set", "limits=clip"], "limits=clip caps each input after the QP"),
+        (["multi-agent", "--set", "non_cooperative=2"], "non_cooperative=2: an agent between"),
+        (["or-corridor", "--set", "gates="], "gates='' leaves no gate"),
+        (["or-corridor", "--set", "goal=0,5"], "lies in the wall's keep-out band"),
+        (["or-corridor", "--set", "filter=softmax"], "filter=softmax does not enforce"),
+        (["or-corridor", "--set", "u_max=3", "--set", "dt=0.2"], "the narrowest gate"),
+        (["connectivity", "--set", "delta=0"], "delta=0: the LMI"),
+        (["adaptive-dnn", "--set", "rho=100"], "rho=100: the slack lets the QP break"),
+    ],
+)
+def test_settings_that_undo_a_guarantee_warn_and_still_run(capsys, args, needle):
+    assert main(["run", *args, "--steps", "2", "--json"]) == 0
+    captured = capsys.readouterr()
+    assert needle in captured.err and strict_loads(captured.out)["steps_run"] >= 1

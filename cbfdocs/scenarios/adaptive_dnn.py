@@ -1094,6 +1094,23 @@ class AdaptiveDNNScenario(ObstacleCourse):
 
     # --------------------------------------------------------------------------- metrics
 
+    def warnings(self) -> list[str]:
+        """Settings that are valid but undo part of a guarantee, one sentence each.
+
+        Returns
+        -------
+        list of str
+            The class-K gain against the step, and a slack that makes the rows soft.
+        """
+        cfg = self.config
+        out = super().warnings()
+        if cfg.rho is not None:
+            out.append(
+                f"rho={cfg.rho:g}: the slack lets the QP break its rows at a cost, so the "
+                "safety guarantee is lost (the hard QP, rho=off, keeps it)"
+            )
+        return out
+
     def metrics(self, traj: Trajectory) -> dict[str, Any]:
         """Demo-1 metrics plus the learning and feedback-loss ones.
 

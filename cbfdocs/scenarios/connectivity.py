@@ -605,6 +605,24 @@ class ConnectivityScenario(AgentGroup):
 
     # ---------------------------------------------------------------------- metrics
 
+    def warnings(self) -> list[str]:
+        """Settings that are valid but undo part of a guarantee, one sentence each.
+
+        Returns
+        -------
+        list of str
+            The class-K gains against the step, and an LMI without margin.
+        """
+        cfg = self.config
+        out = super().warnings()
+        if cfg.delta == 0.0:
+            out.append(
+                "delta=0: the LMI dH/dt + c_alpha H >= 0 keeps no margin for stepping a "
+                "continuous-time condition, so lambda_2 may dip below eps between samples "
+                "(about 1e-4 here; delta > 0 removes it)"
+            )
+        return out
+
     def _stop_reason(self, traj: Trajectory) -> str:
         """``"duration"`` (the run's length), ``"settled"`` (a team at rest) or ``"steps"``."""
         if traj.stopped != "goal":

@@ -1106,6 +1106,36 @@ class MultiAgentScenario(AgentGroup):
 
     # --------------------------------------------------------------------------- metrics
 
+    def warnings(self) -> list[str]:
+        """Settings that are valid but undo part of a guarantee, one sentence each.
+
+        Returns
+        -------
+        list of str
+            The class-K gain against the step, a speed cap after the QP, the split that
+            assumes nominal neighbours, and several non-cooperative agents.
+        """
+        cfg = self.config
+        out = super().warnings()
+        if cfg.limits == "clip":
+            out.append(
+                "limits=clip caps each input after the QP: the capped inputs may break the "
+                "pairwise rows, so no pair is guaranteed to stay safe (kept to show it)"
+            )
+        if cfg.filter in ("seed", "naive-split"):
+            out.append(
+                f"filter={cfg.filter}: each agent assumes its neighbours follow their nominal "
+                "inputs, so the two halves need not add up to the pairwise condition "
+                "(collisions are possible)"
+            )
+        if cfg.non_cooperative >= 2:
+            out.append(
+                f"non_cooperative={cfg.non_cooperative}: an agent between two non-cooperative "
+                "agents may find its rows conflicting (the guarantee covers one such "
+                "neighbour at a time); it then stops and may be hit"
+            )
+        return out
+
     def metrics(self, traj: Trajectory) -> dict[str, Any]:
         """The demo's metrics of a run (the CLI's ``--json`` fields).
 

@@ -551,6 +551,58 @@ class OrCorridor(ObstacleCourse):
         narrow = bool(widths.size) and cfg.dt * cfg.u_max > (1.0 - a) * float(widths.min()) / 2
         return cfg.filter in ("mcbf", "scalar-max") and a <= 1.0 and not narrow
 
+    def warnings(self) -> list[str]:
+        """Settings that are valid but undo part of a guarantee, one sentence each.
+
+        Returns
+        -------
+        list of str
+            The class-K gain against the step, a goal inside the wall band outside every
+            gate, no gates at all, and runs the sampled-data proposition does not cover.
+        """
+        cfg = self.config
+        out = super().warnings()
+        gates = self.corridor.gates
+        if not gates.size:
+            out.append(
+                "gates='' leaves no gate: the safe set is the two sides of the wall and no "
+                "safe path crosses it"
+            )
+        in_band = abs(cfg.goal[0] - cfg.wall_x) < cfg.eps
+        in_gate = bool(gates.size) and bool(
+            np.any(np.abs(cfg.goal[1] - gates[:, 0]) < gates[:, 1] / 2)
+        )
+        if in_band and not in_gate:
+            out.append(
+                f"the goal {tuple(cfg.goal)} lies in the wall's keep-out band "
+                f"(|x - wall_x| < eps = {cfg.eps:g} m) outside every gate: it cannot be "
+                "reached safely"
+            )
+        if not self.sampled_guarantee():
+            out.append(
+                "the sampled-data safety proposition does not cover this run ("
+                + "; ".join(self._uncovered_because())
+                + "): safety is measured, not guaranteed"
+            )
+        return out
+
+    def _uncovered_because(self) -> list[str]:
+        """Why :meth:`sampled_guarantee` is False, one phrase per failed hypothesis."""
+        cfg = self.config
+        a = cfg.alpha * cfg.dt
+        reasons = []
+        if cfg.filter not in ("mcbf", "scalar-max"):
+            reasons.append(f"filter={cfg.filter} does not enforce the top component's row")
+        if a > 1.0:
+            reasons.append(f"alpha dt = {a:.3g} > 1")
+        widths = self.corridor.gates[:, 1]
+        if widths.size and a <= 1.0 and cfg.dt * cfg.u_max > (1.0 - a) * float(widths.min()) / 2:
+            reasons.append(
+                f"the narrowest gate ({float(widths.min()):g} m) is narrower than "
+                f"2 dt u_max / (1 - alpha dt) = {2 * cfg.dt * cfg.u_max / (1 - a):.3g} m"
+            )
+        return reasons
+
     def metrics(self, traj: Trajectory) -> dict[str, Any]:
         """Demo-1 metrics plus the union's, the gate used and the continuity of the input.
 
