@@ -319,7 +319,8 @@ def _run(args: argparse.Namespace) -> None:
         return
     for key, value in report.items():
         if key != "params":
-            print(f"{key:24s} {value}")
+            shown = value if isinstance(value, str | int | float) else json.dumps(value)
+            print(f"{key:24s} {json.dumps(value) if isinstance(value, bool) else shown}")
 
 
 def check_output_path(option: str, path: str | None, suffix: str | None = None) -> Path | None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import re
 from collections.abc import Iterable
 from typing import Any, Literal, TypeVar
 
@@ -586,15 +587,21 @@ def describe(config_cls: type) -> list[FieldInfo]:
 
 
 def _unit(text: str) -> str:
-    """The unit a help text ends with, by this project's convention: ``"... (m/s)"``.
+    """The unit of a help text, by this project's convention: ``"... > 0 (m/s)"``.
 
-    Only a closing parenthesis without spaces counts (``"(1/s)"``, ``"(m)"``), not a remark
-    such as ``"(hard QP)"``.
+    The first parenthesised word after a space counts (``"(1/s)"``, ``"(m)"``, also
+    before a further condition: ``"beta0 >= 0 (1/s), beta0 dt < 1"``), not a remark such
+    as ``"(hard QP)"``, a quoted word (``"('clipping')"``) or a number.
     """
-    if not text.endswith(")") or "(" not in text:
-        return ""
-    inside = text[text.rindex("(") + 1 : -1]
-    return inside if inside and " " not in inside else ""
+    for match in _UNIT.finditer(text):
+        inside = match.group(1)
+        if not inside.startswith("'") and not inside.isdigit():
+            return inside
+    return ""
+
+
+#: A unit in a help text: a parenthesised word after a space, e.g. " (m/s)".
+_UNIT = re.compile(r" \(([^()\s,]+)\)")
 
 
 def document_fields(cls: type[C]) -> type[C]:

@@ -159,7 +159,9 @@ class Trajectory:
 
         extras = {key: np.asarray([r.extras[key] for r in records]) for key in records[0].extras}
         return cls(
-            t=np.array([r.t for r in records]),
+            # times to the nanosecond: a clock summed step by step gathers float noise
+            # (10.250000000000002 s), which reports and pages would print
+            t=np.round(np.array([r.t for r in records]), 9),
             x=np.array([r.x for r in records]),
             u_nom=np.array([r.u_nom for r in records]),
             u=np.array([r.u for r in records]),

@@ -250,10 +250,12 @@ fig.tight_layout()
 print(f"{'dt (s)':>8s} " + " ".join(f"{name:>11s}" for name in sweep))
 for k, dt in enumerate(dts):
     print(f"{dt:8.5f} " + " ".join(f"{sweep[name][k]:11.4f}" for name in sweep))
-print(
-    "each entry: cbfdocs run or-corridor --set filter=NAME --set dt=DT --steps 7/DT "
-    "--json"
-)
+print("each row's mcbf entry (the other columns: another --set filter=...):")
+for dt in dts:
+    dt_config = OrCorridorConfig(filter="mcbf", dt=dt)
+    print(
+        f"  {run_command('or-corridor', dt_config, round(7.0 / dt), full=True)} --json"
+    )
 
 # %%
 # The soft-max filter is smooth too, but its jumps shrink more slowly than :math:`\Delta

@@ -278,7 +278,13 @@ class AdaptiveDNNConfig:
     rho: float | None = setting(
         None, "float_or_off", "slack weight rho > 0, or off (hard QP)", valid=POSITIVE
     )
-    dt: float = setting(0.05, "float", "control step in (0, 1] (s)", valid=Interval(0, 1, True))
+    dt: float = setting(
+        0.05,
+        "float",
+        "control step in (0, 1] (s), with gamma dt <= 1, beta0 dt < 1 and "
+        "k_theta kappa0 dt <= 1 (at the other defaults: dt <= 0.5)",
+        valid=Interval(0, 1, True),
+    )
     k: float = setting(1.0, "float", "nominal gain k > 0 (1/s)", valid=POSITIVE)
     loss: tuple[tuple[float, float], ...] = setting(
         ((9.0, 10.0),), "intervals", "feedback-loss windows start,end;... (s), or off"
@@ -967,7 +973,7 @@ class AdaptiveDNNScenario(ObstacleCourse):
             return
         since, target = self._recovery
         if self.z_bound.value <= target:
-            self.loss_log[-1]["dwell"] = self.t + self.config.dt - since
+            self.loss_log[-1]["dwell"] = round(self.t + self.config.dt - since, 9)
             self._recovery = None
 
     def _advance(self, u: np.ndarray, *, with_feedback: bool) -> None:
