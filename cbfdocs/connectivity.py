@@ -76,9 +76,9 @@ __all__ = [
     "state_rows",
 ]
 
-FilterName = Literal["mcbf", "scalar-lambda2", "seed-eigenstep"]
+FilterName = Literal["mcbf", "scalar-lambda2", "eigen-step"]
 #: The filters of the demo: the exact MCBF, the scalar lambda_2 CBF, CBF Lab's eigen-step.
-FILTERS: tuple[str, ...] = ("mcbf", "scalar-lambda2", "seed-eigenstep")
+FILTERS: tuple[str, ...] = ("mcbf", "scalar-lambda2", "eigen-step")
 #: Feasibility tolerance of the filters' answers, relative to each constraint's scale.
 FILTER_TOL = 1e-9
 #: Tolerance of the SDP's answers, relative to the LMI's scale: when the LMI is active,
@@ -752,5 +752,5 @@ def eigenstep_filter(
 FILTER_FUNCTIONS = {
     "mcbf": mcbf_filter,
     "scalar-lambda2": scalar_lambda2_filter,
-    "seed-eigenstep": eigenstep_filter,
+    "eigen-step": eigenstep_filter,
 }

@@ -23,7 +23,7 @@ linear in the stacked input. Every filter here ends in an exact projection with 
 The shares (:func:`agent_rows`): the *reciprocal split* gives agent :math:`i` the row
 :math:`a_{ij}^\top u_i \ge \tfrac12 b_{ij}` and agent :math:`j` the row
 :math:`-a_{ij}^\top u_j \ge \tfrac12 b_{ij}`; adding them gives the pairwise condition, so both
-agents keeping their share keeps the pair safe. The form ``"seed"`` adds the other agent's
+agents keeping their share keeps the pair safe. The form ``"naive-split"`` adds the other agent's
 nominal input to each share, :math:`a_{ij}^\top u_i \ge \tfrac12 b_{ij} + a_{ij}^\top
 u_j^{\mathrm{nom}}`; the two rows then add up to :math:`\dot h_{ij} \ge -\alpha h_{ij} -
 \dot h_{ij}^{\mathrm{nom}}`, which is not a CBF condition. It is kept to show where it fails.
@@ -70,10 +70,10 @@ __all__ = [
     "violated_pairs",
 ]
 
-FilterName = Literal["centralized", "decentralized", "seed", "robotarium"]
-ShareForm = Literal["split", "seed"]
+FilterName = Literal["centralized", "decentralized", "naive-split", "robotarium"]
+ShareForm = Literal["split", "naive-split"]
 #: The filters of the demo: ours (exact), CBF Lab's decentralised form, and the reference.
-FILTERS: tuple[str, ...] = ("centralized", "decentralized", "seed", "robotarium")
+FILTERS: tuple[str, ...] = ("centralized", "decentralized", "naive-split", "robotarium")
 #: Right-hand side of a padding row ``0 u >= PAD_RHS``: every input satisfies it.
 PAD_RHS = -1.0
 #: Feasibility tolerance of the agents' QPs, relative to each row's scale (see notes below).
@@ -259,7 +259,7 @@ def agent_rows(
     r"""Each agent's share of each pair's row.
 
     For a pair of cooperative agents, ``form="split"`` gives each the half
-    :math:`\pm a_{ij}^\top u \ge \tfrac12 b_{ij}`; ``form="seed"`` adds the other's nominal
+    :math:`\pm a_{ij}^\top u \ge \tfrac12 b_{ij}`; ``form="naive-split"`` adds the other's nominal
     input, :math:`a_{ij}^\top u_i \ge \tfrac12 b_{ij} + a_{ij}^\top u_j^{\mathrm{nom}}` (and
     symmetrically for :math:`j`). A cooperative agent whose neighbour is not cooperative takes
     the whole row with the neighbour's measured velocity, :math:`a_{ij}^\top u_i \ge b_{ij} +
@@ -269,14 +269,15 @@ def agent_rows(
     ----------
     rows : PairRows
         The pairwise rows.
-    form : {"split", "seed"}, optional
-        The reciprocal split, or CBF Lab's form.
+    form : {"split", "naive-split"}, optional
+        The reciprocal split, or the naive split (each agent assumes that its neighbour
+        keeps its nominal input).
     cooperative : numpy.ndarray of bool, shape (N,), optional
         Which agents run the filter (default: all).
     velocity : numpy.ndarray, shape (N, 2), optional
         Measured velocities (needed for the rows against non-cooperative agents).
     u_nom : numpy.ndarray, shape (N, 2), optional
-        Nominal inputs (needed by ``form="seed"``).
+        Nominal inputs (needed by ``form="naive-split"``).
 
     Returns
     -------
@@ -289,9 +290,9 @@ def agent_rows(
     both = coop_i & coop_j
     half = np.where(both, 0.5, 1.0) * rows.b
     c_i, c_j = half.copy(), half.copy()
-    if form == "seed":
+    if form == "naive-split":
         if u_nom is None:
-            raise InvalidParameterError("form='seed' needs the nominal inputs u_nom")
+            raise InvalidParameterError("form='naive-split' needs the nominal inputs u_nom")
         c_i += np.where(both, np.einsum("pd,pd->p", rows.a, u_nom[j]), 0.0)
         c_j -= np.where(both, np.einsum("pd,pd->p", rows.a, u_nom[i]), 0.0)
     if not both.all():
@@ -414,8 +415,8 @@ def decentralized_filter(
         Speed box (m/s).
     radius : float
         Sensing radius (m): pairs farther apart get no rows.
-    form : {"split", "seed"}, optional
-        The reciprocal split or CBF Lab's form (see :func:`agent_rows`).
+    form : {"split", "naive-split"}, optional
+        The reciprocal split or the naive split (see :func:`agent_rows`).
     cooperative : numpy.ndarray of bool, shape (N,), optional
         Agents that run the filter; the others apply their nominal input.
     velocity : numpy.ndarray, shape (N, 2), optional

@@ -55,9 +55,12 @@ from cbfdocs.sim import simulate
 from cbfdocs.viz.explorer import Explorer, config_choice, numeric
 from cbfdocs.viz.style import COMPARISON_COLORS
 
-FILTERS = ("mcbf", "scalar-lambda2", "seed-eigenstep")
-NAMES = {"mcbf": "matrix CBF", "scalar-lambda2": "scalar λ2 CBF"}
-NAMES["seed-eigenstep"] = "eigen-step"
+FILTERS = ("mcbf", "scalar-lambda2", "eigen-step")
+NAMES = {
+    "mcbf": "matrix CBF",
+    "scalar-lambda2": "scalar λ2 CBF",
+    "eigen-step": "eigen-step",
+}
 COLORS = dict(zip(FILTERS, COMPARISON_COLORS[:3], strict=True))
 
 explorer = Explorer.from_grid(
@@ -369,7 +372,7 @@ plt.show()
 #      :math:`\lambda_{\min}` is zero, not where the LMI holds: in the run above it
 #      leaves the LMI broken at most steps and lets agents collide. Here the LMI is
 #      solved exactly as a small semidefinite program; the eigen-step is kept as
-#      ``filter=seed-eigenstep`` for this comparison.
+#      ``filter=eigen-step`` for this comparison.
 #    * **"Smooth, chatter-free controls".** This holds for the exact matrix CBF filter,
 #      whose input is continuous in the state, and it is measured above: its input jumps
 #      shrink with the step. It is not a property of the eigen-gradient correction.

@@ -20,7 +20,7 @@ its own status: green while its filter is inactive, orange while it changes the
 nominal input (gray arrow) into the filtered one (orange arrow), purple for an
 infeasible QP (emergency stop), red for a violated pair. The dashed circles are the
 safety discs of radius :math:`d_{safe}/2`: two agents are safe exactly when their
-discs do not overlap. Pick *CBF Lab's form* with *random goals* and watch for red:
+discs do not overlap. Pick *naive split* with *random goals* and watch for red:
 that filter is not a CBF condition (below). The readouts are those of the desktop
 window at the cursor; under them, the smallest pairwise distance against
 :math:`d_{safe}`, the pairs with an active row, and the largest modification of any
@@ -76,7 +76,7 @@ explorer = Explorer.from_grid(
             {
                 "decentralised": {"filter": "decentralized"},
                 "centralised": {"filter": "centralized"},
-                "CBF Lab's form": {"filter": "seed"},
+                "naive split": {"filter": "naive-split"},
             },
             label="filter",
         ),
@@ -204,14 +204,16 @@ fig.tight_layout()
 # sphinx_gallery_thumbnail_number = 3
 
 # %%
-# Centralised, decentralised and CBF Lab's form on the same runs
+# Centralised, decentralised and the naive split on the same runs
 # ----------------------------------------------------------------
 # Three seeded circle swaps and three seeded random-goal runs of ten agents, once with
-# each filter. ``seed`` is the decentralised form whose two shares add up to :math:`\dot
-# h \ge -\alpha h - \dot h_{nom}` instead of the CBF condition: when the nominal inputs
-# separate a pair, each agent is allowed to approach the other, and it collides.
+# each filter. ``naive-split`` is the tempting decentralised form in which each agent
+# assumes that its neighbour keeps its nominal input; its two shares add up to
+# :math:`\dot h \ge -\alpha h - \dot h_{nom}` instead of the CBF condition: when the
+# nominal inputs separate a pair, each agent is allowed to approach the other, and it
+# collides.
 
-FILTERS = ("centralized", "decentralized", "seed")
+FILTERS = ("centralized", "decentralized", "naive-split")
 rows = {name: [] for name in FILTERS}
 for name in FILTERS:
     for scenario in ("circle-swap", "random-goals"):
@@ -240,23 +242,25 @@ for name in FILTERS:
     print(f"  {run_command('multi-agent', one, steps=500)}")
 
 # %%
-# A seeded search for a collision of CBF Lab's form: twelve random-goal runs of ten
+# A seeded search for a collision of the naive split: twelve random-goal runs of ten
 # agents.
 
 found = []
 for seed in range(12):
     agents = MultiAgentScenario(
-        MultiAgentConfig(scenario="random-goals", seed=seed, filter="seed")
+        MultiAgentConfig(scenario="random-goals", seed=seed, filter="naive-split")
     )
     m = agents.metrics(simulate(agents, steps=300))
     if m["violations"]:
         found.append((seed, m["min_distance"]))
 print(
-    f"CBF Lab's form: {len(found)} of 12 seeded runs collide; first: seed "
+    f"naive split: {len(found)} of 12 seeded runs collide; first: seed "
     f"{found[0][0]}, "
     f"min distance {found[0][1]:.3f} m < d_safe = 0.4 m"
 )
-collision = MultiAgentConfig(scenario="random-goals", seed=found[0][0], filter="seed")
+collision = MultiAgentConfig(
+    scenario="random-goals", seed=found[0][0], filter="naive-split"
+)
 print(f"reproduce it: {run_command('multi-agent', collision, steps=300)}")
 
 # %%
@@ -410,7 +414,7 @@ assert (
 )
 for name in ("centralized", "decentralized"):
     assert sum(m["violations"] for m in rows[name]) == 0
-assert sum(m["violations"] for m in rows["seed"]) > 0 and found
+assert sum(m["violations"] for m in rows["naive-split"]) > 0 and found
 assert len(explorer.runs) == 9
 # sphinx_gallery_end_ignore
 
@@ -430,7 +434,7 @@ plt.show()
 #      each agent may approach the other, and the seeded runs above collide. Here each
 #      agent takes half of the pairwise condition, so the two shares add up to it
 #      exactly (proved on :doc:`/theory/multi_agent`); CBF Lab's form is kept as
-#      ``filter=seed`` only to show the collision.
+#      ``filter=naive-split`` only to show the collision.
 #    * **The speed limit.** It is a box inside every QP, not a cap applied after the
 #      filter (a cap is measured above: safe here by measurement, not by a theorem).
 #    * **Scale.** The decentralised filter finds neighbours with a KD-tree and solves

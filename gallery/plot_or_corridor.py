@@ -86,7 +86,7 @@ explorer = Explorer.from_grid(
                 "matrix CBF": {"filter": "mcbf"},
                 "scalar max": {"filter": "scalar-max"},
                 "soft-max": {"filter": "softmax"},
-                "eigen-step": {"filter": "seed-eigenstep"},
+                "eigen-step": {"filter": "eigen-step"},
             },
         ),
         choice(
@@ -193,7 +193,7 @@ for name in FILTERS:
     reports[name] = r_.metrics(runs[name])
 
 fig, axes = stacked_panels([1.5, 1.5, 2.0], figsize=(7.5, 6.0), hspace=0.3)
-plot_input_jumps(axes, runs, COLORS, {"seed-eigenstep": "--"})
+plot_input_jumps(axes, runs, COLORS, {"eigen-step": "--"})
 axes[0].set_title(
     "dashed verticals: multiplicity instants of the MCBF run", fontsize=9, loc="left"
 )
@@ -390,7 +390,7 @@ case = {
 }
 fig, axes = plt.subplots(1, 2, figsize=(7.8, 3.4), facecolor="white")
 print(f"{'filter':15s} {'violations':>10s} {'min λ_max':>9s} {'LMI violations':>14s}")
-for name in ("mcbf", "seed-eigenstep"):
+for name in ("mcbf", "eigen-step"):
     r_ = OrCorridor(OrCorridorConfig(**case, filter=name))
     traj = simulate(r_, 150)
     m = r_.metrics(traj)
@@ -505,7 +505,7 @@ plt.show()
 # %%
 # Rerun from the shell, for example the eigen-step case::
 #
-#     cbfdocs run or-corridor --set filter=seed-eigenstep --set nominal=straight \
+#     cbfdocs run or-corridor --set filter=eigen-step --set nominal=straight \
 #         --set start=-0.9,0 --set goal=1.5,4.3 --set gates=0,0.7 --set c_perp=0.05 \
 #         --steps 150 --json
 #
@@ -521,5 +521,5 @@ plt.show()
 #      of the smallest eigenvalue. That repairs one violated row and can leave another
 #      broken (the eigen-step case above enters the keep-out band); here the matrix
 #      inequality is solved exactly, and the eigen-step is kept as
-#      ``filter=seed-eigenstep`` only for that comparison.
+#      ``filter=eigen-step`` only for that comparison.
 #    * **The speed limit.** It is a box inside the same problem, not a cap afterwards.

@@ -124,6 +124,7 @@ def test_every_documented_key_is_accepted(capsys):
         (["run", "double-integrator", "--set", "limits=soft"], "limits"),
         (["run", "double-integrator", "--set", "v0=5,0"], "v0"),
         (["run", "double-integrator", "--set", "v_max=0"], "v_max"),
+        (["run", "double-integrator", "--set", "seed=1"], "unknown parameter 'seed'"),
         (["run", "rise-observer", "--set", "alpha=1"], "alpha"),
         (["run", "rise-observer", "--set", "k_d=-1"], "k_d"),
         (["run", "rise-observer", "--set", "beta=0"], "beta"),
@@ -366,7 +367,7 @@ def test_list_shows_defaults_and_units(capsys):
         ("rise-observer", {"filter": "worst-case", "vortex": ((0.0, False), (5.0, True))}, 300),
         ("or-corridor", {"filter": "scalar-max"}, 300),
         ("rise-observer", {"gust": True, "noise": 1e-3, "k_d": 30.0}, -600),
-        ("multi-agent", {"scenario": "random-goals", "filter": "seed", "seed": 2}, 300),
+        ("multi-agent", {"scenario": "random-goals", "filter": "naive-split", "seed": 2}, 300),
         (
             "multi-agent",
             {"scenario": "circle-swap", "filter": "centralized", "limits": "clip"},

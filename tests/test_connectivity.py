@@ -251,7 +251,7 @@ def ong2025(filter_name: str, **changes) -> dict:
 
 @pytest.fixture(scope="module")
 def ong_runs() -> dict[str, dict]:
-    return {name: ong2025(name) for name in ("mcbf", "scalar-lambda2", "seed-eigenstep")}
+    return {name: ong2025(name) for name in ("mcbf", "scalar-lambda2", "eigen-step")}
 
 
 def test_ong2025_mcbf_keeps_the_team_connected_and_apart(ong_runs) -> None:
@@ -273,7 +273,7 @@ def test_scalar_lambda2_cbf_violates_and_chatters_where_mcbf_does_not(ong_runs) 
 
 
 def test_eigenstep_breaks_the_lmi_and_collides_in_ong2025(ong_runs) -> None:
-    m = ong_runs["seed-eigenstep"]
+    m = ong_runs["eigen-step"]
     assert m["lmi_violated_steps"] > 100 and m["collision_violations"] > 0
 
 

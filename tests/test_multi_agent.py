@@ -105,7 +105,7 @@ def test_the_seed_form_sums_to_the_condition_with_the_nominal_derivative(points,
     x = np.array(points[:2]) * 2.0
     u_nom = np.array(points[2:])
     rows = pairwise_rows(x, np.array([[0, 1]]), D_SAFE, alpha)
-    shares = agent_rows(rows, form="seed", u_nom=u_nom)
+    shares = agent_rows(rows, form="naive-split", u_nom=u_nom)
     h_dot_nom = rows.a[0] @ (u_nom[0] - u_nom[1])
     assert shares.c.sum() == pytest.approx(-alpha * rows.h[0] - h_dot_nom, abs=1e-12)
     assert shares.c.sum() == pytest.approx(rows.b[0] - h_dot_nom, abs=1e-12)
@@ -127,7 +127,7 @@ def test_padding_keeps_each_agents_rows_in_place() -> None:
 # --------------------------------------------------------------------------- filters
 
 
-@pytest.mark.parametrize("form", ["split", "seed"])
+@pytest.mark.parametrize("form", ["split", "naive-split"])
 def test_batched_decentralised_step_equals_the_per_agent_loop(form) -> None:
     rng = np.random.default_rng(3)
     x = random_group(rng, 60)
@@ -270,7 +270,7 @@ def test_seeded_swaps_finish_with_keep_right_and_jam_without() -> None:
 
 
 #: A case the seeded search (gallery and theory page) found: the seed's form collides.
-SEED_COLLISION = {"scenario": "random-goals", "n": 10, "seed": 0, "filter": "seed"}
+SEED_COLLISION = {"scenario": "random-goals", "n": 10, "seed": 0, "filter": "naive-split"}
 
 
 def test_seed_form_collides_where_the_split_does_not() -> None:

@@ -248,11 +248,11 @@ EIGENSTEP_CASE = {
 }
 
 
-def test_the_seed_eigenstep_breaks_safety_where_the_mcbf_filter_does_not() -> None:
+def test_the_eigenstep_breaks_safety_where_the_mcbf_filter_does_not() -> None:
     """Approaching the wall just above the gate, the nominal input violates the wall row (the
     largest component's) and the gate row (barely loosened by a small c_perp); the eigen-step
     repairs the worse one, the gate row, and the robot enters the keep-out band."""
-    _, traj, step = run(150, **EIGENSTEP_CASE, filter="seed-eigenstep")
+    _, traj, step = run(150, **EIGENSTEP_CASE, filter="eigen-step")
     _, _, exact = run(150, **EIGENSTEP_CASE, filter="mcbf")
     assert step["lmi_violations"] > 0 and step["violations"] > 0
     assert step["min_lambda_max"] < -0.05

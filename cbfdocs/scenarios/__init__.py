@@ -197,7 +197,7 @@ DEMOS: dict[str, DemoSpec] = {
         ),
         (
             SelectorSpec("scenario", MULTI_AGENT_SCENARIOS),
-            SelectorSpec("filter", ("decentralized", "centralized", "seed", "robotarium")),
+            SelectorSpec("filter", ("decentralized", "centralized", "naive-split", "robotarium")),
         ),
         layout_steps=multi_agent_steps,
     ),
@@ -227,7 +227,7 @@ DEMOS: dict[str, DemoSpec] = {
             SliderSpec("eps", 0.02, 0.3),
             SliderSpec("n", 3, 20, integer=True),
         ),
-        (SelectorSpec("filter", ("mcbf", "scalar-lambda2", "seed-eigenstep")),),
+        (SelectorSpec("filter", ("mcbf", "scalar-lambda2", "eigen-step")),),
     ),
     "herding": DemoSpec(
         "herding",

@@ -4,7 +4,7 @@ Single integrators :math:`\dot x_i = u_i` with nominal inputs :math:`u_i^{nom} =
 x_i)` (optionally saturated to norm :math:`u_{\max}`), a communication range :math:`R`,
 the smooth weighted Laplacian of :mod:`cbfdocs.connectivity`, and one of its three filters:
 the exact matrix CBF (``mcbf``), the scalar :math:`\lambda_2` CBF (``scalar-lambda2``) or
-CBF Lab's one-step eigen-gradient correction (``seed-eigenstep``). Every filter also keeps
+CBF Lab's one-step eigen-gradient correction (``eigen-step``). Every filter also keeps
 the pairwise collision barriers :math:`h_{ij} = \|x_i - x_j\|^2 - (2r)^2`.
 
 Two layouts. ``ong2025`` is the example of the matrix CBF authors' public code: five

@@ -75,7 +75,6 @@ class DoubleIntegratorConfig:
     limits: LimitMode = setting(
         "qp", "choice", "acceleration box inside the QP or clipped after", choices=("qp", "clip")
     )
-    seed: int = setting(0, "int", "random seed (unused by the dynamics)", valid=(0, None))
     goal_tol: float = setting(0.05, "float", "goal reached radius > 0 (m)", valid=POSITIVE)
 
     def __post_init__(self) -> None:

@@ -111,7 +111,7 @@ class MultiAgentConfig:
     filter: str = setting(
         "decentralized",
         "choice",
-        "safety filter: one QP, one QP per agent (split), CBF Lab's form, or the Robotarium's",
+        "safety filter: one QP, one QP per agent (split), the naive split, or the Robotarium's",
         choices=FILTERS,
     )
     seed: int = setting(0, "int", "random seed (layout jitter, push directions)", valid=(0, None))
@@ -968,7 +968,7 @@ class MultiAgentScenario(AgentGroup):
             rows = pairwise_rows(x, neighbour_pairs(x, cfg.radius), cfg.d_safe, cfg.alpha)
             feasible = np.full(self.n_agents, solved) | ~coop
             return GroupFilterResult(u, feasible, rows, np.zeros(len(rows), bool), "cvxopt")
-        form: ShareForm = "seed" if cfg.filter == "seed" else "split"
+        form: ShareForm = "naive-split" if cfg.filter == "naive-split" else "split"
         return decentralized_filter(
             x, u_nom, form=form, cooperative=coop, velocity=u_nom, **common
         )

@@ -16,7 +16,7 @@ the safe set is :math:`\lambda_{\max}(H) = \max_i h_i \ge 0`, and four filters c
 ``softmax``
     one CBF row on the log-sum-exp under-approximation
     (:func:`cbfdocs.barriers.softmax_union`): smooth, but its safe set is smaller;
-``seed-eigenstep``
+``eigen-step``
     CBF Lab's one step along :math:`\nabla_u\lambda_{\min}` of the MCBF LMI
     (:func:`cbfdocs.matrix.eigenstep_filter`), an approximation.
 
@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 #: The four safety filters compared by the demo.
-FILTERS: tuple[str, ...] = ("mcbf", "scalar-max", "softmax", "seed-eigenstep")
+FILTERS: tuple[str, ...] = ("mcbf", "scalar-max", "softmax", "eigen-step")
 #: The two nominal inputs.
 NOMINALS: tuple[str, ...] = ("gate-plan", "straight")
 #: Half-width (s) of the time window around a multiplicity instant in which input jumps count.
@@ -442,7 +442,7 @@ class OrCorridor(ObstacleCourse):
                 return np.zeros(2), False, 0
             dual = np.linalg.eigvalsh(res.dual) if res.solver != "diagonal" else np.diag(res.dual)
             return res.u, True, int(np.sum(dual > 1e-9 * (1.0 + np.abs(dual).max())))
-        if cfg.filter == "seed-eigenstep":
+        if cfg.filter == "eigen-step":
             u = eigenstep_filter(u_nom, lmi, lower=-box, upper=box)
             return u, True, int(not np.array_equal(u, u_nom))
         h, grad = self.corridor.value(x), self.corridor.gradient(x)
