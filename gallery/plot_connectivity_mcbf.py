@@ -6,7 +6,7 @@ Multi-agent connectivity: a matrix CBF against the scalar λ₂ CBF
 
 **Try it.** Press *play*, or drag the time slider. The buttons switch between runs
 computed when this page was built: the filter (the exact matrix CBF, the scalar
-:math:`\\lambda_2` CBF, or CBF Lab's one-step eigen-gradient correction) and the gain
+:math:`\\lambda_2` CBF, or the tempting one-step eigen-gradient correction) and the gain
 :math:`c_\\alpha`. The plots under the scene are :math:`\\lambda_2` and
 :math:`\\lambda_3` of the graph Laplacian against the margin :math:`\\varepsilon`,
 the smallest distance between two agents against :math:`2r`, and how much the input
@@ -141,7 +141,8 @@ fig.tight_layout()
 # input). Bottom: :math:`\|u(t + \Delta t) - u(t)\|` of the stacked input, on a linear
 # scale. Where the eigenvalues meet, the scalar CBF's input jumps from one step to the
 # next: that is the chatter. The matrix CBF's input is a continuous function of the
-# state, so its steps shrink with :math:`\Delta t` (the sweep below).
+# state, so its steps go to zero with :math:`\Delta t` (the sweep below measures how
+# fast).
 
 fig, axes = plt.subplots(3, 1, figsize=(7.5, 7.0), sharex=True, facecolor="white")
 for ax, name in zip(axes[:2], ("mcbf", "scalar-lambda2"), strict=True):
@@ -232,8 +233,11 @@ print(
 # Smaller steps: the matrix CBF's jumps shrink, the scalar CBF's do not
 # ---------------------------------------------------------------------
 # The largest input jump over the same run at three step lengths. A filter whose
-# input is a continuous function of the state has jumps of order :math:`\Delta t`; the
-# scalar CBF's row switches between eigenvectors at the meetings, whatever the step.
+# input is a continuous function of the state has jumps that go to zero with
+# :math:`\Delta t` (continuity, proved on :doc:`/theory/connectivity_mcbf`); jumps of
+# order :math:`\Delta t` need a Lipschitz filter, which that page does not prove for
+# this LMI, so the halving below is a measurement. The scalar CBF's row switches
+# between eigenvectors at the meetings, whatever the step.
 
 steps_dt = (0.02, 0.01, 0.005)
 sweep = {name: [] for name in ("mcbf", "scalar-lambda2")}

@@ -225,9 +225,15 @@ for name in FILTERS:
 #
 # Continuity: shrink the time step
 # --------------------------------
-# A continuous filter changes its input by :math:`O(\Delta t)` per step, so its largest
-# jump near the multiplicity instants shrinks with :math:`\Delta t`. A discontinuous one
-# keeps a jump of the size of its discontinuity however small the step.
+# Which result says what. The MCBF filter is continuous (the continuity theorem of
+# :doc:`/theory/matrix_cbf_or`), so along a path of bounded speed its largest jump
+# near the multiplicity instants goes to zero with :math:`\Delta t`, at no stated rate.
+# A jump of order :math:`\Delta t` needs a *Lipschitz* filter: this diagonal LMI is a
+# QP, and the Lipschitz theorem of :doc:`/theory/point_robot` gives that where the
+# active rows and bounds have independent gradients, with a constant that can be large.
+# A discontinuous filter keeps a jump of the size of its discontinuity however small
+# the step. The table measures all three; the halving of the MCBF jumps is a
+# measurement.
 
 dts = (0.05, 0.025, 0.0125, 0.00625)
 sweep = {name: [] for name in ("mcbf", "scalar-max", "softmax")}
@@ -257,9 +263,11 @@ print(
 )
 
 # %%
-# The soft-max filter is smooth too, but its jumps shrink more slowly than :math:`\Delta
-# t`: with :math:`\kappa = 30` m⁻² its gradient turns from one component to the other
-# over a short stretch of the path, a steep but continuous switch.
+# The soft-max filter is smooth too, but in this range of steps its jumps shrink more
+# slowly than :math:`\Delta t`: with :math:`\kappa = 30` m⁻² its gradient turns from one
+# component to the other over a short stretch of the path, a steep but continuous switch
+# whose Lipschitz constant grows with :math:`\kappa`, so the rate :math:`O(\Delta t)`
+# shows only once the step is shorter than that stretch.
 #
 # The safe sets as a map
 # ----------------------
@@ -421,7 +429,7 @@ fig.tight_layout()
 # %%
 # Try this
 # --------
-# The suggestions of the original course, measured: block the middle gate (the plan
+# Four natural experiments, measured: block the middle gate (the plan
 # takes the nearest open one), a larger and a smaller :math:`c_\perp`, a smaller
 # :math:`\varepsilon`. Every run stays safe; what changes is the path and the time. (The
 # gate numbers of the table count the gates as listed in ``gates``, bottom to top.)
