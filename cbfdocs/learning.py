@@ -720,7 +720,9 @@ class LeastSquaresAdaptation:
         - \Delta t\,k_\theta\,\Gamma_+\hat\theta\big),
 
     where :math:`K S^{-1} = \Delta t\,\Gamma_+ J^\top`: the data term uses the updated gain, so
-    a step never overshoots the data (:math:`J\,K S^{-1} r` is :math:`r` shrunk, never flipped).
+    to first order a step never overshoots the data (:math:`J\,K S^{-1} r` is :math:`r` shrunk,
+    never flipped; the true residual differs by the curvature of :math:`\Phi` in
+    :math:`\theta` and can reverse with a very large gain).
     :math:`\bar g` is an upper bound of :math:`\|\Gamma\|_2` propagated as
     :math:`\bar g_+ = \bar g/\lambda` (since :math:`\Gamma_+ \preceq \Gamma/\lambda`), which
     is exact while some direction has never been excited; it stays at most :math:`\kappa_0`

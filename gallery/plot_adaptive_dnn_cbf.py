@@ -281,9 +281,9 @@ axes[1].set_ylim(-0.6, 3.0)
 axes[1].legend(fontsize=9)
 
 # %%
-# CBF Lab's gradient-descent knobs, as least-squares knobs
-# ----------------------------------------------------------
-# CBF Lab tunes a "learning rate", a "weight decay" and "clipping". In the
+# Gradient-descent knobs, as least-squares knobs
+# ----------------------------------------------
+# It is tempting to tune a "learning rate", a "weight decay" and "clipping". In the
 # least-squares law they are the initial gain :math:`\Gamma(0) = \gamma_0 I`
 # (``gain0``), the decay :math:`k_\theta` (``k_theta``) and the projection radius
 # (``theta_max``); the forgetting rate :math:`\beta_0` (``beta0``) has no
@@ -292,10 +292,11 @@ axes[1].legend(fontsize=9)
 # first 3 s and over the last 2 s, the final :math:`\|\hat\theta\|`, and the arrival
 # time.
 #
-# * Unlike a gradient step, a large :math:`\Gamma(0)` cannot overshoot: the data term
-#   uses the updated gain, so a step shrinks the residual and never flips it (see the
-#   theory page). Too *small* a gain is the failure: learning is slow, the margin stays
-#   wide, the robot is held back.
+# * Unlike a gradient step, a large :math:`\Gamma(0)` cannot overshoot to first
+#   order: the data term uses the updated gain, so a step shrinks the *linearised*
+#   residual and never flips it; the true residual can still reverse slightly through
+#   the curvature of :math:`\Phi` (see the theory page). Too *small* a gain is the
+#   failure: learning is slow, the margin stays wide, the robot is held back.
 # * Weight decay acts through :math:`\Gamma`, which is largest in the directions the
 #   data never excite: a strong decay erases those weights (:math:`\|\hat\theta\|`
 #   collapses) and biases the fit, so the late error grows with :math:`k_\theta`; a

@@ -196,11 +196,15 @@ for (dogs, sheep), row in table.items():
 # %%
 # Too many sheep for one dog
 # --------------------------
-# One dog against three sheep that come from a spread of directions. Each zone row
-# asks the dog to push one sheep outwards; when the sheep stand on different sides of
-# the dog, no velocity in the speed box meets all three rows. Infeasibility is a
-# status, shown in purple: the dog stops (the defined fallback), and the sheep walk in
-# (red).
+# One dog against three sheep that start as one seeded cluster. At the default
+# repulsion the dog's push at the zone's scale, :math:`k_r/R_P^2`, is below the pull at
+# the zone's edge, so this filter (myopic, with a zero nominal input) must keep the dog
+# close to each sheep; as the sheep fan out along the edge, the three zone rows ask for
+# more than one velocity in the speed box can give. Infeasibility is a status, shown in
+# purple: the dog stops (the defined fallback), and the sheep walk in (red). With
+# ``--set repulsion=0.7`` the same filter holds these three sheep without an infeasible
+# step: the :math:`k_r` sweep on :doc:`/theory/herding` measures where the change
+# happens, and what a dog parked at the zone's centre would do.
 
 lost = HerdingScenario(HerdingConfig(n_dogs=1, n_sheep=3))
 lost_run = simulate(lost, steps=300)
