@@ -276,9 +276,12 @@ fig.tight_layout()
 # ----------------
 # The relaxed QP pays a slack :math:`\delta = \sum_i \lambda_i / \rho` whenever a row is
 # active, so for small :math:`\rho` (here 100 and 10) it lets :math:`h_0` dip below
-# zero, by an amount that shrinks as :math:`\rho` grows; at :math:`\rho = 1000` the dip
-# is too small to cross the boundary in this run, and the hard QP never does. Same
-# head-on approach, nominal input pushing into the obstacle.
+# zero, by an amount that shrinks as :math:`\rho` grows; the hard QP never does. At
+# :math:`\rho = 1000` these 6 s end before the dip crosses the boundary, but a robot
+# that keeps pressing settles at :math:`h_0^\star = -\lambda/(\rho\,\alpha_1\alpha_2)
+# < 0` for every finite :math:`\rho` (:doc:`/theory/hocbf`, "The slack lets the robot
+# rest inside the margin"); the longer run printed below crosses it. Same head-on
+# approach, nominal input pushing into the obstacle.
 
 fig, ax = plt.subplots(figsize=(7.5, 3.2), facecolor="white")
 print(f"{'rho':>6s} {'min h0':>10s} {'violations':>10s}")
@@ -291,6 +294,15 @@ for rho, color in zip((None, 1000.0, 100.0, 10.0), COMPARISON_COLORS, strict=Fal
     shown = "off" if rho is None else f"{rho:g}"
     print(f"{shown:>6s} {m['min_h0']:7.3f} m² {m['violations']:10d}")
     print(f"    {m['command']}")
+long_press = run_config(
+    "double-integrator",
+    DoubleIntegratorConfig(**{**approach, "kp": 3.0}, rho=1000.0),
+    steps=3000,
+)
+print(
+    f"rho = 1000 over 30 s: min h0 = {long_press['min_h0']:.2e} m², "
+    f"{long_press['violations']} violated rows\n    {long_press['command']}"
+)
 ax.axhline(0.0, color=SafetyStatus.VIOLATED.color, linestyle=":")
 ax.set_ylim(-0.25, 1.0)
 ax.set_xlabel("time (s)")
@@ -388,6 +400,7 @@ fig = window.freeze()
 # sphinx_gallery_start_ignore
 # The prose above states these; the page fails to build if they stop being true.
 assert metrics["violations"] == 0 and metrics["infeasible_steps"] == 0
+assert long_press["min_h0"] < 0 and long_press["violations"] > 0
 assert (
     edge_runs[4.0][1]["infeasible_steps"] == 0 and edge_runs[4.0][1]["violations"] == 0
 )
