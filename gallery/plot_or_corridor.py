@@ -86,7 +86,7 @@ explorer = Explorer.from_grid(
                 "matrix CBF": {"filter": "mcbf"},
                 "scalar max": {"filter": "scalar-max"},
                 "soft-max": {"filter": "softmax"},
-                "eigen-step": {"filter": "seed-eigenstep"},
+                "eigen-step": {"filter": "eigen-step"},
             },
         ),
         choice(
@@ -193,7 +193,7 @@ for name in FILTERS:
     reports[name] = r_.metrics(runs[name])
 
 fig, axes = stacked_panels([1.5, 1.5, 2.0], figsize=(7.5, 6.0), hspace=0.3)
-plot_input_jumps(axes, runs, COLORS, {"seed-eigenstep": "--"})
+plot_input_jumps(axes, runs, COLORS, {"eigen-step": "--"})
 axes[0].set_title(
     "dashed verticals: multiplicity instants of the MCBF run", fontsize=9, loc="left"
 )
@@ -224,9 +224,15 @@ for name in FILTERS:  # --full: every step, as the table ran them (past the goal
 #
 # Continuity: shrink the time step
 # --------------------------------
-# A continuous filter changes its input by :math:`O(\Delta t)` per step, so its largest
-# jump near the multiplicity instants shrinks with :math:`\Delta t`. A discontinuous one
-# keeps a jump of the size of its discontinuity however small the step.
+# Which result says what. The MCBF filter is continuous (the continuity theorem of
+# :doc:`/theory/matrix_cbf_or`), so along a path of bounded speed its largest jump
+# near the multiplicity instants goes to zero with :math:`\Delta t`, at no stated rate.
+# A jump of order :math:`\Delta t` needs a *Lipschitz* filter: this diagonal LMI is a
+# QP, and the Lipschitz theorem of :doc:`/theory/point_robot` gives that where the
+# active rows and bounds have independent gradients, with a constant that can be large.
+# A discontinuous filter keeps a jump of the size of its discontinuity however small
+# the step. The table measures all three; the halving of the MCBF jumps is a
+# measurement.
 
 dts = (0.05, 0.025, 0.0125, 0.00625)
 sweep = {name: [] for name in ("mcbf", "scalar-max", "softmax")}
@@ -258,9 +264,11 @@ for dt in dts:
     )
 
 # %%
-# The soft-max filter is smooth too, but its jumps shrink more slowly than :math:`\Delta
-# t`: with :math:`\kappa = 30` m⁻² its gradient turns from one component to the other
-# over a short stretch of the path, a steep but continuous switch.
+# The soft-max filter is smooth too, but in this range of steps its jumps shrink more
+# slowly than :math:`\Delta t`: with :math:`\kappa = 30` m⁻² its gradient turns from one
+# component to the other over a short stretch of the path, a steep but continuous switch
+# whose Lipschitz constant grows with :math:`\kappa`, so the rate :math:`O(\Delta t)`
+# shows only once the step is shorter than that stretch.
 #
 # The safe sets as a map
 # ----------------------
@@ -391,7 +399,7 @@ case = {
 }
 fig, axes = plt.subplots(1, 2, figsize=(7.8, 3.4), facecolor="white")
 print(f"{'filter':15s} {'violations':>10s} {'min λ_max':>9s} {'LMI violations':>14s}")
-for name in ("mcbf", "seed-eigenstep"):
+for name in ("mcbf", "eigen-step"):
     r_ = OrCorridor(OrCorridorConfig(**case, filter=name))
     traj = simulate(r_, 150)
     m = r_.metrics(traj)
@@ -422,7 +430,7 @@ fig.tight_layout()
 # %%
 # Try this
 # --------
-# The suggestions of the original course, measured: block the middle gate (the plan
+# Four natural experiments, measured: block the middle gate (the plan
 # takes the nearest open one), a larger and a smaller :math:`c_\perp`, a smaller
 # :math:`\varepsilon`. Every run stays safe; what changes is the path and the time. (The
 # gate numbers of the table count the gates as listed in ``gates``, bottom to top.)
@@ -506,7 +514,7 @@ plt.show()
 # %%
 # Rerun from the shell, for example the eigen-step case::
 #
-#     cbfdocs run or-corridor --set filter=seed-eigenstep --set nominal=straight \
+#     cbfdocs run or-corridor --set filter=eigen-step --set nominal=straight \
 #         --set start=-0.9,0 --set goal=1.5,4.3 --set gates=0,0.7 --set c_perp=0.05 \
 #         --steps 150 --json
 #
@@ -522,5 +530,5 @@ plt.show()
 #      of the smallest eigenvalue. That repairs one violated row and can leave another
 #      broken (the eigen-step case above enters the keep-out band); here the matrix
 #      inequality is solved exactly, and the eigen-step is kept as
-#      ``filter=seed-eigenstep`` only for that comparison.
+#      ``filter=eigen-step`` only for that comparison.
 #    * **The speed limit.** It is a box inside the same problem, not a cap afterwards.
