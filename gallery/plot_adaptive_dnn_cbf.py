@@ -594,10 +594,27 @@ acc_window = PlayWindow(get_demo("adaptive-cruise"), acc_runs["adaptive"]["_scen
 fig = acc_window.freeze()
 
 # %%
-# Rerun any of this from the shell, for example a longer loss, or the teacher network (a
-# drift the learner can represent exactly)::
+# Rerun any of this from the shell. A loss of feedback longer than the filter can
+# guarantee, starting next to the obstacles at 6 s (the robot is still far from the goal
+# when the loss ends, so the whole loss is run):
+
+long_loss = run_config("adaptive-dnn", AdaptiveDNNConfig(loss=((6.0, 8.0),)))
+print(long_loss["command"], "--json")
+print(
+    f"{long_loss['loss_steps']} steps without feedback, "
+    f"{long_loss['violations_during_loss']} violated; guaranteed window "
+    f"{long_loss['guaranteed_loss_window']:.2f} s; "
+    f"goal at {long_loss['time_to_goal']:.2f} s"
+)
+# sphinx_gallery_start_ignore
+assert long_loss["loss_steps"] == 40 and long_loss["guaranteed_loss_window"] < 2.0
+assert long_loss["time_to_goal"] > 8.0  # the loss is over before the robot arrives
+# sphinx_gallery_end_ignore
+
+# %%
+# Or the teacher network (a drift the learner can represent exactly) and the cruise
+# control preset behind a faster lead car::
 #
-#     cbfdocs run adaptive-dnn --set loss=9,13 --json
 #     cbfdocs run adaptive-dnn --set drift=teacher --set drift_speed=2 --json
 #     cbfdocs run adaptive-cruise --set v_lead=20 --json
 #
