@@ -7,6 +7,7 @@ import math
 import shlex
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -543,3 +544,19 @@ def test_settings_that_undo_a_guarantee_warn_and_still_run(capsys, args, needle)
     assert main(["run", *args, "--steps", "2", "--json"]) == 0
     captured = capsys.readouterr()
     assert needle in captured.err and strict_loads(captured.out)["steps_run"] >= 1
+
+
+@pytest.mark.parametrize("args", [["--set", "drift=bumps"], ["--set", "gain0=0.01"]])
+def test_demo_4s_default_limit_covers_the_settings_its_page_shows(capsys, args):
+    assert main(["run", "adaptive-dnn", *args, "--json"]) == 0
+    assert strict_loads(capsys.readouterr().out)["stopped"] == "goal"
+
+
+def test_the_readme_crowd_example_says_what_it_gives(capsys):
+    """README: 0 violations and about a fifth at their goals after the default 30 s."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8")
+    assert "about a fifth of the agents are at their goals" in readme
+    args = ["run", "multi-agent", "--set", "n=1000", "--set", "scenario=random-goals"]
+    assert main([*args, "--json"]) == 0
+    report = strict_loads(capsys.readouterr().out)
+    assert report["violations"] == 0 and 0.15 <= report["fraction_reached"] <= 0.3

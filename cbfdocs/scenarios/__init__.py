@@ -209,7 +209,7 @@ DEMOS: dict[str, DemoSpec] = {
         "Adaptive deep neural network CBF: online learning and intermittent feedback",
         Deferred("adaptive_dnn", "AdaptiveDNNConfig"),
         Deferred("adaptive_dnn", "AdaptiveDNNScenario"),
-        240,
+        320,  # the slowest settings its page shows (drift=bumps, gain0=0.01) take 12-14 s
         (
             SliderSpec("gain0", 0.01, 10.0),
             SliderSpec("k_theta", 0.0, 0.02),

@@ -352,13 +352,17 @@ def make_layout(config: MultiAgentConfig) -> Layout:
 RUN_STEPS = 600
 #: Simulated time the default step limit gives shepherding (s): the flock of 50 takes longest.
 SHEPHERDING_TIME = 180.0
+#: Shepherding time per agent of a large flock (s): 100 agents get 360 s.
+SHEPHERDING_TIME_PER_AGENT = 3.6
 
 
 def multi_agent_steps(config: MultiAgentConfig) -> int:
     """The default step limit of ``cbfdocs run multi-agent`` for a configuration.
 
     ``RUN_STEPS`` (30 s at the default step), except shepherding, which gets
-    ``SHEPHERDING_TIME`` of simulated time so the default flock is penned before the run stops.
+    ``SHEPHERDING_TIME`` of simulated time, or ``SHEPHERDING_TIME_PER_AGENT`` per agent for
+    large flocks (measured: 50 agents pen in about 135 s, 100 in about 294 s), so the flock
+    is penned before the run stops.
 
     Parameters
     ----------
@@ -378,7 +382,8 @@ def multi_agent_steps(config: MultiAgentConfig) -> int:
     """
     if config.scenario != "shepherding":
         return RUN_STEPS
-    return max(RUN_STEPS, math.ceil(SHEPHERDING_TIME / config.dt))
+    seconds = max(SHEPHERDING_TIME, SHEPHERDING_TIME_PER_AGENT * config.n)
+    return max(RUN_STEPS, math.ceil(seconds / config.dt))
 
 
 #: Flock agents flee shepherds closer than this many d_safe.
