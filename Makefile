@@ -13,13 +13,14 @@ SPHINX := $(VENV)/bin/sphinx-build -W -n --keep-going
 BUILD := docs/_build
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: help venv html html-noplot serve test lint pytest chromium bench clean
+.PHONY: help venv html html-noplot serve test test-full lint pytest chromium bench clean
 
 help:
 	@echo "make html         build the course site into $(BUILD)/html (runs every demo)"
 	@echo "make html-noplot  build the site without running the gallery (fast prose edits)"
 	@echo "make serve        serve the built site on http://127.0.0.1:8000"
 	@echo "make test         lint, unit/property/gallery tests, strict site build, browser checks"
+	@echo "make test-full    make test plus the long sweeps (full-length slider runs, gallery reruns)"
 	@echo "make bench        speed and size figures, printed as a table"
 	@echo "make clean        remove build outputs (keeps .venv)"
 
@@ -59,6 +60,12 @@ pytest: $(STAMP)
 
 test: $(STAMP) lint chromium html
 	MPLBACKEND=Agg CBFDOCS_REQUIRE_SITE=1 $(PY) -m pytest -q
+
+# The long statistical sweeps too: every slider setting at full length, every gallery
+# script run again as a reader would run it. Run it before a release or after changing
+# a demo's dynamics or filter (about twice as long as make test).
+test-full: $(STAMP) lint chromium html
+	MPLBACKEND=Agg CBFDOCS_REQUIRE_SITE=1 CBFDOCS_FULL_TESTS=1 $(PY) -m pytest -q
 
 bench: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m benchmarks

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import ast
 import gc
+import os
 import re
 import runpy
 import warnings
@@ -11,28 +12,20 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import pytest
-from matplotlib.animation import Animation
 
-from cbfdocs.interactive import PlayWindow
 from cbfdocs.viz.explorer import Explorer
+from cbfdocs.viz.page_checks import PageFacts
 
 GALLERY = Path(__file__).resolve().parents[1] / "gallery"
 SCRIPTS = sorted(GALLERY.glob("plot_*.py"))
-#: Widest a figure is shown on a page (CSS pixels): wider images are scaled down.
-COLUMN_PX = 784
-#: Smallest legend text, in points as the reader sees it at that width.
-MIN_LEGEND_PT = 9.0
+#: Where the site build writes what each script showed (docs/_ext/gallery_scraper.py).
+BUILT = Path(__file__).resolve().parents[1] / "docs" / "auto_examples"
+#: Run every script here even when the site build has recorded it (``make test-full``).
+RUN_SCRIPTS = os.environ.get("CBFDOCS_FULL_TESTS") == "1"
 
 
 def test_there_is_a_gallery():
     assert SCRIPTS, f"no plot_*.py in {GALLERY}"
-
-
-def _shown_legend_points(fig, legend) -> float:
-    """Legend text size (pt) as displayed: a figure wider than the column is scaled down."""
-    width_px = fig.get_figwidth() * fig.dpi
-    scale = min(1.0, COLUMN_PX / width_px) * fig.dpi / 96  # image pixels to CSS pixels
-    return min(t.get_fontsize() for t in legend.get_texts()) * scale
 
 
 @pytest.fixture(autouse=True)
@@ -42,37 +35,49 @@ def _close_figures():
     plt.close("all")
 
 
+def recorded_facts(script: Path) -> PageFacts | None:
+    """What the site build recorded while it ran ``script``, if it ran this version."""
+    record = BUILT / f"{script.stem}.checks.json"
+    if not record.is_file() or record.stat().st_mtime < script.stat().st_mtime:
+        return None
+    return PageFacts.read(record)
+
+
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.stem for s in SCRIPTS])
-def test_gallery_script_runs(script, tmp_path, monkeypatch):
+def test_gallery_page_shows_what_a_demo_page_needs(script, tmp_path, monkeypatch):
+    """An animation, two figures, the window's picture, one explorer, readable legends.
+
+    The site build runs every script once and records these facts as it goes (in
+    ``make test``, which builds the site first, they are read from that record); without a
+    fresh record, or under ``make test-full``, the script runs here as a reader who
+    downloads it would run it, and outside a site build its explorer is a standalone page.
+    """
+    facts = None if RUN_SCRIPTS else recorded_facts(script)
+    if facts is None:
+        if os.environ.get("CBFDOCS_REQUIRE_SITE") == "1" and not RUN_SCRIPTS:
+            pytest.fail(f"the site build left no record of {script.name}: build the site first")
+        facts = run_script(script, tmp_path, monkeypatch)
+    assert not facts.problems(), facts.problems()
+
+
+def run_script(script: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> PageFacts:
+    """Run a gallery script in ``tmp_path`` (Agg backend) and gather its page facts."""
     monkeypatch.chdir(tmp_path)
     monkeypatch.delenv("CBFDOCS_EXPLORER_DIR", raising=False)
+    facts = PageFacts()
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", message=".*non-interactive.*")
         warnings.filterwarnings("ignore", message="Animation was deleted")
         namespace = runpy.run_path(str(script), run_name="__main__")
-        has_animation = any(isinstance(v, Animation) for v in namespace.values())
-        explorers = [v for v in namespace.values() if isinstance(v, Explorer)]
-        windows = {id(v.fig) for v in namespace.values() if isinstance(v, PlayWindow)}
-        figures = [plt.figure(n) for n in plt.get_fignums()]
-        small = [
-            f"figure {fig.number}: {_shown_legend_points(fig, legend):.1f} pt"
-            for fig in figures
-            if id(fig) not in windows  # the window's picture shows it at its own size
-            for ax in fig.axes
-            for legend in [ax.get_legend()]
-            if legend is not None and legend.get_texts()
-            if _shown_legend_points(fig, legend) < MIN_LEGEND_PT
-        ]
+        facts.observe(namespace, [plt.figure(n) for n in plt.get_fignums()])
+        names = [v.name for v in namespace.values() if isinstance(v, Explorer)]
         namespace.clear()  # sphinx-gallery renders the animation; here it is only built
         gc.collect()
-    assert has_animation, "every demo page needs an animation (its video)"
-    assert len(figures) >= 2, "a demo page shows its metric plots too"
-    assert windows, "every demo page shows a picture of its cbfdocs play window"
-    assert len(explorers) == 1, "every demo page has one explorer"
-    standalone = tmp_path / f"{explorers[0].name}-explorer.html"
-    assert standalone.is_file(), "outside a site build, publish() writes a standalone page"
-    assert not small, f"legends below {MIN_LEGEND_PT} pt at the page's width: {small}"
+    for name in names:
+        standalone = tmp_path / f"{name}-explorer.html"
+        assert standalone.is_file(), "outside a site build, publish() writes a standalone page"
     plt.close("all")
+    return facts
 
 
 @pytest.mark.parametrize("script", SCRIPTS, ids=[s.stem for s in SCRIPTS])

@@ -8,20 +8,27 @@ does) must finish with a finite state. A non-finite state is a defect and says s
 from __future__ import annotations
 
 import dataclasses
+import json
+import os
 from typing import Any
 
 import numpy as np
 import pytest
 from windows import open_window
 
-from cbfdocs.cli import main
+from cbfdocs.cli import main, strict_json_values
 from cbfdocs.errors import DefectError, InvalidParameterError
 from cbfdocs.params import apply_overrides, changed_settings
 from cbfdocs.scenarios import DEMOS, DemoSpec, SliderSpec
 from cbfdocs.sim import simulate
+from cbfdocs.status import SafetyStatus
 
 RANDOM_COMBINATIONS = 25
 SWITCH_STEP = 100  # the sliders move after this many steps, as a reader would mid-run
+#: Steps run after the sliders move, and from a start with them: a fixed short horizon
+#: (every demo meets its obstacles or neighbours within it); full-length runs of every
+#: setting are `make test-full`'s (CBFDOCS_FULL_TESTS=1).
+SWEEP_STEPS = None if os.environ.get("CBFDOCS_FULL_TESTS") == "1" else 150
 
 
 def slider_value(slider: SliderSpec, position: float) -> float | None:
@@ -58,16 +65,28 @@ SWEEP = [(name, case) for name, spec in DEMOS.items() for case in slider_cases(s
 )
 def test_every_slider_setting_runs_to_a_finite_state(name: str, values: dict[str, Any]) -> None:
     """A run whose sliders move mid-way (as in the window), and one that starts with them; each
-    runs until the goal or the demo's default number of steps."""
+    runs until the goal or ``SWEEP_STEPS`` (a non-finite state raises DefectError). What the
+    window and the CLI do next must work too: the readouts, the report as strict JSON."""
     spec = DEMOS[name]
+    steps = SWEEP_STEPS or spec.steps
     scenario = spec.make(spec.config_cls())
     first = simulate(scenario, SWITCH_STEP)
     scenario.set_params(**values)
-    second = simulate(scenario, spec.steps, reset=False, until=scenario.at_goal)
+    second = simulate(scenario, steps, reset=False, until=scenario.at_goal)
+    assert_window_and_report_work(scenario, second)
     fresh = spec.make(dataclasses.replace(spec.config_cls(), **values))
-    from_start = simulate(fresh, spec.steps, until=fresh.at_goal)
+    from_start = simulate(fresh, steps, until=fresh.at_goal)
+    assert_window_and_report_work(fresh, from_start)
     for traj in (first, second, from_start):
-        assert np.all(np.isfinite(traj.x)) and np.all(np.isfinite(traj.u))
+        assert set(np.unique(traj.status)) <= {int(s) for s in SafetyStatus}
+
+
+def assert_window_and_report_work(scenario: Any, traj: Any) -> None:
+    """The window's readouts are text, and the run's report is strict JSON."""
+    readouts = scenario.readouts()
+    assert readouts and all(isinstance(v, str) and v for v in readouts.values())
+    text = json.dumps(strict_json_values(scenario.metrics(traj)), allow_nan=False)
+    assert json.loads(text)
 
 
 def test_sweep_covers_every_slider_end() -> None:

@@ -16,8 +16,23 @@ from typing import Any
 from sphinx_gallery import scrapers
 
 from cbfdocs.viz.animation import VIDEO_WRITER
+from cbfdocs.viz.page_checks import PageFacts
 
 __all__ = ["scrape"]
+
+#: What each script run in this process has shown so far, by source file.
+_FACTS: dict[str, PageFacts] = {}
+
+
+def _record_page_facts(block_vars: dict[str, Any]) -> None:
+    """Add this block's figures and namespace to its script's facts, and save them next to
+    the generated example (``*.checks.json``, read by ``tests/test_gallery.py``)."""
+    import matplotlib.pyplot as plt
+
+    namespace = block_vars.get("example_globals") or vars(block_vars["fake_main"])
+    facts = _FACTS.setdefault(block_vars["src_file"], PageFacts())
+    facts.observe(namespace, [plt.figure(n) for n in plt.get_fignums()])
+    facts.write(Path(block_vars["target_file"]).with_suffix(".checks.json"))
 
 
 def _video_rst(anim: Any, image_path: PurePosixPath, gallery_conf: Any) -> str:
@@ -64,6 +79,7 @@ def scrape(block: Any, block_vars: dict[str, Any], gallery_conf: Any, **kwargs: 
     str
         The reStructuredText of the block's images and videos.
     """
+    _record_page_facts(block_vars)
     _, fmt = gallery_conf["matplotlib_animations"]
     usable = fmt not in (None, "html5", "jshtml") and all(
         hasattr(scrapers, name)
