@@ -538,6 +538,8 @@ def test_a_preset_brings_its_settings_and_an_explicit_set_wins_and_says_so(capsy
         (["or-corridor", "--set", "u_max=3", "--set", "dt=0.2"], "the narrowest gate"),
         (["connectivity", "--set", "delta=0"], "delta=0: the LMI"),
         (["adaptive-dnn", "--set", "rho=100"], "rho=100: the slack lets the QP break"),
+        (["adaptive-dnn", "--set", "drift_speed=2"], "no admissible input cancels it"),
+        (["adaptive-dnn", "--set", "loss=6,9"], "lasts 3 s > certify = 2 s"),
     ],
 )
 def test_settings_that_undo_a_guarantee_warn_and_still_run(capsys, args, needle):

@@ -1106,7 +1106,8 @@ class AdaptiveDNNScenario(ObstacleCourse):
         Returns
         -------
         list of str
-            The class-K gain against the step, and a slack that makes the rows soft.
+            The class-K gain against the step, a slack that makes the rows soft, a drift
+            the input cannot cancel, and losses longer than the filter certifies.
         """
         cfg = self.config
         out = super().warnings()
@@ -1115,6 +1116,18 @@ class AdaptiveDNNScenario(ObstacleCourse):
                 f"rho={cfg.rho:g}: the slack lets the QP break its rows at a cost, so the "
                 "safety guarantee is lost (the hard QP, rho=off, keeps it)"
             )
+        if cfg.drift != "off" and cfg.drift_speed >= cfg.u_max:
+            out.append(
+                f"drift_speed={cfg.drift_speed:g} m/s >= u_max={cfg.u_max:g} m/s: where the "
+                "drift is that strong no admissible input cancels it, and the rows may have "
+                "no solution (the robot can be carried into an obstacle)"
+            )
+        for start, end in cfg.loss:
+            if end - start > cfg.certify:
+                out.append(
+                    f"the loss {start:g}-{end:g} s lasts {end - start:g} s > certify = "
+                    f"{cfg.certify:g} s: past the certified window nothing is guaranteed"
+                )
         return out
 
     def metrics(self, traj: Trajectory) -> dict[str, Any]:
