@@ -17,6 +17,7 @@ __all__ = [
     "DefectError",
     "InvalidParameterError",
     "InvalidShapeError",
+    "NoDisplayError",
     "UnknownNameError",
     "check_choice",
     "check_finite_array",
@@ -42,6 +43,10 @@ class InvalidShapeError(CbfdocsError, ValueError):
 class DefectError(CbfdocsError, RuntimeError):
     """A result that correct code cannot produce (a non-finite state, a slack QP without
     solution): a bug to report, never the user's input. The message says where it arose."""
+
+
+class NoDisplayError(CbfdocsError, RuntimeError):
+    """``cbfdocs play`` cannot open a window here (no display, or a backend without one)."""
 
 
 class UnknownNameError(CbfdocsError, KeyError):

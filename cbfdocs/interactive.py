@@ -20,7 +20,7 @@ from matplotlib.backend_bases import Event, MouseEvent
 from matplotlib.figure import Figure
 from matplotlib.widgets import Button, RadioButtons, Slider
 
-from .errors import CbfdocsError, DefectError
+from .errors import CbfdocsError, DefectError, NoDisplayError
 from .params import apply_overrides
 from .scenarios import DemoSpec, get_demo
 from .status import SafetyStatus
@@ -446,6 +446,29 @@ def _call_ignoring_event(action: Callable[[], None], _event: Any) -> None:
     action()
 
 
+def check_interactive_backend() -> None:
+    """Raise unless matplotlib can open a window here (a display and a GUI backend).
+
+    Raises
+    ------
+    NoDisplayError
+        With the backend in use and what to do, when it cannot show a window (no display,
+        ``MPLBACKEND=Agg``): ``plt.show()`` would return at once and the command would
+        end silently.
+    """
+    import matplotlib
+    from matplotlib.backends import BackendFilter, backend_registry
+
+    backend = matplotlib.get_backend()
+    headless = backend_registry.list_builtin(BackendFilter.NON_INTERACTIVE)
+    if backend.lower() in {name.lower() for name in headless}:
+        raise NoDisplayError(
+            f"play needs a window, but matplotlib's backend is {backend!r} (no "
+            "display here?): run it on a desktop, or set MPLBACKEND to a GUI backend "
+            "such as TkAgg or QtAgg"
+        )
+
+
 def play(demo: str, overrides: Sequence[str] = ()) -> PlayWindow:
     """Open the interactive window of a demo and run it until the window closes.
 
@@ -460,6 +483,7 @@ def play(demo: str, overrides: Sequence[str] = ()) -> PlayWindow:
 
     spec = get_demo(demo)
     scenario = spec.make(apply_overrides(spec.config_cls(), overrides))
+    check_interactive_backend()
     window = PlayWindow(spec, scenario)
     timer = window.fig.canvas.new_timer(interval=FRAME_MS)
     timer.add_callback(window.advance)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shlex
 import subprocess
 import sys
@@ -562,3 +563,15 @@ def test_the_readme_crowd_example_says_what_it_gives(capsys):
     assert main([*args, "--json"]) == 0
     report = strict_loads(capsys.readouterr().out)
     assert report["violations"] == 0 and 0.15 <= report["fraction_reached"] <= 0.3
+
+
+def test_play_without_a_display_says_why_and_exits_2():
+    """matplotlib's Agg backend shows no window: plt.show() would return at once, silently."""
+    proc = subprocess.run(
+        [sys.executable, "-m", "cbfdocs.cli", "play", "point-robot"],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 2 and proc.stderr.count("\n") == 1
+    assert "play needs a window" in proc.stderr and "'Agg'" in proc.stderr
