@@ -11,6 +11,7 @@ agents (demo 5) a click moves the group goal, a drag moves an agent, and the dem
 
 from __future__ import annotations
 
+import textwrap
 from collections.abc import Callable, Sequence
 from functools import partial
 from typing import Any
@@ -89,6 +90,9 @@ class PlayWindow:
         top = getattr(scenario, "readout_top", 0.60 if spec.selectors else 0.40)
         self.readout_labels = fig.text(READOUT_X, top, "", fontsize=9, va="top", ha="left")
         self.readout = fig.text(READOUT_X, top, "", family="monospace", fontsize=9, va="top")
+        # a refused action (a slider value, a choice, a button) is said here, inside the
+        # figure and wrapped, until the next accepted one
+        self.message = fig.text(0.01, 0.008, "", fontsize=8, color="#d62728", va="bottom")
         make_overlay = getattr(scenario, "window_overlay", None)  # e.g. demo 3's field arrows
         self.overlay = make_overlay(self.ax, xlim, ylim) if make_overlay else None
         self.sliders = self._make_sliders()
@@ -121,8 +125,9 @@ class PlayWindow:
         slider to include it rather than pinning it at an end.
         """
         sliders = {}
+        pitch = min(0.05, 0.21 / max(1, len(self.spec.sliders) - 1))  # all above y = 0.03
         for row, spec in enumerate(self.spec.sliders):
-            ax = self.fig.add_axes((0.12, 0.24 - 0.05 * row, 0.45, 0.03))
+            ax = self.fig.add_axes((0.12, 0.24 - pitch * row, 0.45, min(0.03, 0.7 * pitch)))
             value = getattr(self.scenario.config, spec.key)
             low, high = spec.low, spec.high
             if value is not None:
@@ -195,8 +200,10 @@ class PlayWindow:
         try:
             label = action()
         except CbfdocsError as exc:
-            self.ax.set_xlabel(f"x (m)   —   {exc}")
+            self.refuse(exc)
             label = None
+        else:
+            self.refuse(None)
         if label is not None:
             self.buttons[key].label.set_text(label)
         self.render()
@@ -217,7 +224,10 @@ class PlayWindow:
         try:
             self.scenario.set_params(**{key: round(value) if spec.integer else new})
         except CbfdocsError as exc:
-            self.ax.set_xlabel(f"x (m)   —   {exc}")
+            self.refuse(exc)
+            self._show_value_in_force(key)
+        else:
+            self.refuse(None)
         self._follow_view()
 
     def set_choice(self, key: str, choice: str | None) -> None:
@@ -233,9 +243,49 @@ class PlayWindow:
         try:
             self.scenario.set_params(**{key: choice})
         except CbfdocsError as exc:
-            self.ax.set_xlabel(f"x (m)   —   {exc}")
+            self.refuse(exc)
+            self._show_choice_in_force(key)
+        else:
+            self.refuse(None)
         self._follow_view()
         self.render()
+
+    def refuse(self, error: Exception | None) -> None:
+        """Say why an action was refused, under the controls (None: clear the message).
+
+        Parameters
+        ----------
+        error : Exception or None
+            The refusal (its message names the parameter and the valid range).
+        """
+        text = "" if error is None else "\n".join(textwrap.wrap(f"refused: {error}", 150))
+        if text != self.message.get_text():
+            self.message.set_text(text)
+            self._background = None  # the message is drawn with the static parts
+
+    def _show_value_in_force(self, key: str) -> None:
+        """Move a slider back to the value the scenario runs with (after a refusal)."""
+        slider, value = self.sliders[key], getattr(self.scenario.config, key)
+        slider.eventson = False
+        try:
+            if value is None:
+                slider.set_val(slider.valmin)
+                slider.valtext.set_text("off")
+            else:
+                slider.set_val(float(value))
+        finally:
+            slider.eventson = True
+
+    def _show_choice_in_force(self, key: str) -> None:
+        """Select the choice the scenario runs with again (after a refusal)."""
+        radio, value = self.selectors[key], getattr(self.scenario.config, key)
+        choices = [label.get_text() for label in radio.labels]
+        if value in choices:
+            radio.eventson = False
+            try:
+                radio.set_active(choices.index(value))
+            finally:
+                radio.eventson = True
 
     def _follow_view(self) -> None:
         """Refit the view to a scenario that describes its arena (N agents); redraw fully."""
@@ -258,7 +308,9 @@ class PlayWindow:
         try:
             self.scenario.add_obstacle(((x0 + x1) / 2, (y0 + y1) / 2), 0.4)
         except CbfdocsError as exc:  # e.g. a demo without obstacles to add
-            self.ax.set_xlabel(f"x (m)   —   {exc}")
+            self.refuse(exc)
+        else:
+            self.refuse(None)
         self.render()
 
     def toggle(self, name: str) -> None:

@@ -596,7 +596,7 @@ def test_window_refuses_to_rebuild_a_network_too_large_to_step_live():
         assert [buttons["blocks 1"](), buttons["blocks 1"]()] == ["blocks 2", "blocks 3"]
         window.press("Rebuild", buttons["Rebuild"])  # 64 x 3: p = 12,802
         assert window.scenario.net.n_params == 354 and window.scenario.config.hidden == 16
-        label = window.ax.get_xlabel()
+        label = window.message.get_text().replace("\n", " ")
         assert "p = 12,802 > 5,000" in label and "--set hidden=64 --set blocks=3" in label
         buttons["blocks 1"]()  # 64 x 0 builds
         window.press("Rebuild", buttons["Rebuild"])

@@ -152,3 +152,42 @@ def test_a_value_outside_a_slider_range_widens_the_slider():
         assert win.sliders["rho"].valtext.get_text() == "off"
         slider.set_val(12.0)
         assert win.scenario.config.alpha == 12.0
+
+
+def test_a_refused_choice_or_value_shows_what_runs_and_says_why_inside_the_figure():
+    """The Robotarium certificate refuses 800 agents: the radio goes back to the filter that
+    runs, and the n slider back to the count that runs; the message is inside the figure
+    and goes at the next accepted change."""
+    with open_window("multi-agent", dpi=50) as window:
+        radio = window.selectors["filter"]
+        choices = [label.get_text() for label in radio.labels]
+        window.sliders["n"].set_val(800)
+        assert window.scenario.config.n == 800
+        radio.set_active(choices.index("robotarium"))
+        assert window.scenario.config.filter == "decentralized"
+        assert radio.value_selected == "decentralized"  # not the refused "robotarium"
+        text = window.message.get_text()
+        assert text.startswith("refused: ") and "robotarium" in text
+        window.fig.canvas.draw()
+        box = window.message.get_window_extent()
+        assert box.x1 <= window.fig.bbox.width and box.y0 >= 0
+        window.sliders["n"].set_val(50)
+        assert window.message.get_text() == ""  # an accepted change clears it
+        radio.set_active(choices.index("robotarium"))
+        assert window.scenario.config.filter == "robotarium"
+        window.sliders["n"].set_val(800)  # refused now: the slider shows the 50 that run
+        assert window.scenario.config.n == 50 and window.sliders["n"].val == 50
+        assert "refused: " in window.message.get_text()
+
+
+@pytest.mark.parametrize("demo", ["herding", "double-integrator", "point-robot"])
+def test_every_slider_lies_inside_the_window(demo):
+    with open_window(demo, dpi=50) as window:
+        for key, slider in window.sliders.items():
+            box = slider.ax.get_position()
+            assert box.y0 >= 0.0 and box.y1 <= 1.0, key
+
+
+def test_window_hints_name_what_a_drag_moves():
+    with open_window("connectivity", dpi=50) as window:
+        assert "move an agent" in window.ax.get_title() and "obstacle" not in window.ax.get_title()

@@ -420,8 +420,9 @@ def test_window_sliders_selector_and_readouts(window) -> None:
     text = window.readout_text()
     for label in ("λ_max(H)", "largest component", "Control Modification", "status"):
         assert label in text
-    window.add_obstacle()  # no obstacles in this demo: a message, not an error
-    assert "no obstacles to add" in window.ax.get_xlabel()
+    assert "Add obstacle" not in window.buttons  # a wall and gates: nothing to add
+    window.add_obstacle()  # called anyway: a message, not an error
+    assert "no obstacles to add" in window.message.get_text()
 
 
 def test_every_selector_offers_valid_choices_of_its_field() -> None:

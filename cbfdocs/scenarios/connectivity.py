@@ -297,6 +297,7 @@ class ConnectivityScenario(AgentGroup):
 
     name = "connectivity"
     class_k_gains = ("c_alpha", "alpha_collision")
+    window_hint = "click: move the leader's waypoint · drag: move an agent"
 
     def __init__(self, config: ConnectivityConfig | None = None) -> None:
         self.config = config or ConnectivityConfig()

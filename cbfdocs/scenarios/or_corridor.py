@@ -165,6 +165,7 @@ class OrCorridor(ObstacleCourse):
     system = SingleIntegrator(2)
     #: The window's hint: presses near the wall grab a gate.
     drag_hint = "drag: move a gate"
+    obstacles_editable = False  # a wall and its gates: no "Add obstacle" button
 
     def __init__(self, config: OrCorridorConfig | None = None) -> None:
         self.config = config or OrCorridorConfig()
