@@ -541,7 +541,7 @@ axes[2].legend(fontsize=9)
 # * **click** on empty space: move the goal there; **drag** an obstacle to move it;
 # * **drift buttons** (vortex, river, bumps, teacher): switch each unknown drift on or
 #   off while the network learns;
-# * **loss**: cut the feedback now (the predictor and the tightened rows take over) and
+# * **cut feedback**: lose the feedback now (the predictor and the tightened rows take over) and
 #   give it back;
 # * **width**, **blocks**, **Rebuild**: choose a network shape and start it afresh from
 #   its seed (up to 5,000 parameters, 64 wide with one block: beyond that a step takes

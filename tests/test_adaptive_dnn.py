@@ -572,9 +572,14 @@ def test_window_buttons_readouts_and_overlay():
         window.advance(3)
         text = window.readout_text()
         assert "CBF status" in text and "DNN parameters" in text and "p = 354" in text
-        window.press("loss: off", window.scenario.window_buttons()["loss: off"])
+        assert "(if lost now)" in window.readout_text()
+        window.press("cut feedback", window.scenario.window_buttons()["cut feedback"])
+        assert window.buttons["cut feedback"].label.get_text() == "restore feedback"
         window.advance(2)
         assert window.scenario.loss is not None
+        text = window.readout_text()
+        assert "lost since" in text and "(this loss)" in text
+        assert f"{window.scenario.loss.guaranteed:.2f} s (this loss)" in text
         assert window.overlay._predicted.get_visible()
         buttons = window.scenario.window_buttons()
         assert buttons["width 16"]() == "width 32"
@@ -649,3 +654,11 @@ def test_changes_during_a_loss_end_its_certificate_and_keep_the_bounds_valid():
     assert all(est)
     lost = [r for r in records if r.extras["lost"]]
     assert all(np.linalg.norm(r.x - r.extras["x_pred"]) <= r.extras["x_bar"] + 1e-12 for r in lost)
+
+
+def test_a_scheduled_loss_shows_as_lost_in_the_window_with_its_own_window():
+    with open_window("adaptive-dnn", dpi=50) as window:  # the default loss: 9 s to 10 s
+        window.advance(round(9.2 / window.scenario.dt))
+        text = window.readout_text()
+        assert "lost since 9.00 s" in text and "(this loss)" in text
+        assert window.buttons["cut feedback"].label.get_text() == "cut feedback"

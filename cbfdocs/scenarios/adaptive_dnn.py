@@ -590,7 +590,7 @@ class AdaptiveDNNScenario(ObstacleCourse):
         pending = {"hidden": self.config.hidden, "blocks": self.config.blocks}
 
         def feedback() -> str:
-            return "loss: on" if self.toggle_feedback() else "loss: off"
+            return "restore feedback" if self.toggle_feedback() else "cut feedback"
 
         def width() -> str:
             i = widths.index(pending["hidden"]) if pending["hidden"] in widths else -1
@@ -614,7 +614,7 @@ class AdaptiveDNNScenario(ObstacleCourse):
             self.rebuild()
 
         return {
-            "loss: off": feedback,
+            "cut feedback": feedback,
             f"width {self.config.hidden}": width,
             f"blocks {self.config.blocks}": depth,
             "Rebuild": rebuild,
@@ -1085,12 +1085,17 @@ class AdaptiveDNNScenario(ObstacleCourse):
         last = self.last or self.final_record()
         ex = last.extras
         min_B = -float(np.min(last.h, initial=np.inf))  # max_i B_i
-        feedback = "lost" if ex["lost"] else "on"
+        if self.loss is not None:  # this loss's window, fixed when it began
+            feedback = f"lost since {self.loss.start:.2f} s, x̄ = {ex['x_bar']:.3f} m"
+            window = f"{self.loss.guaranteed:.2f} s (this loss)"
+        else:
+            feedback = "on"
+            window = f"{self.guaranteed_window():.2f} s (if lost now)"
         return {
             "CBF status": last.status.label,
             "  max B_i(x)": f"{min_B:.3f} m²",
-            "  feedback": f"{feedback}, x̄ = {ex['x_bar']:.3f} m",
-            "  guaranteed": f"{self.guaranteed_window():.2f} s",
+            "  feedback": feedback,
+            "  guaranteed": window,
             "DNN parameters": f"p = {self.net.n_params}",
             "  ‖θ̂‖": f"{ex['theta_norm']:.2f}",
             "  ‖Γ‖, β": f"{ex['gamma_norm']:.1f}, {ex['beta']:.3f} 1/s",
