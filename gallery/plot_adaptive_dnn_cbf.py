@@ -541,8 +541,9 @@ axes[2].legend(fontsize=9)
 # * **click** on empty space: move the goal there; **drag** an obstacle to move it;
 # * **drift buttons** (vortex, river, bumps, teacher): switch each unknown drift on or
 #   off while the network learns;
-# * **cut feedback**: lose the feedback now (the predictor and the tightened rows take over) and
-#   give it back;
+# * **cut feedback**: lose the feedback now (the predictor and the tightened rows take
+#   over), then **restore feedback**; a scheduled loss shows as "lost since" with the
+#   window guaranteed for it;
 # * **width**, **blocks**, **Rebuild**: choose a network shape and start it afresh from
 #   its seed (up to 5,000 parameters, 64 wide with one block: beyond that a step takes
 #   about a second, and ``cbfdocs run`` is the place for it);
