@@ -575,3 +575,30 @@ def test_play_without_a_display_says_why_and_exits_2():
     )
     assert proc.returncode == 2 and proc.stderr.count("\n") == 1
     assert "play needs a window" in proc.stderr and "'Agg'" in proc.stderr
+
+
+@pytest.mark.filterwarnings("ignore:Animation was deleted")
+@pytest.mark.parametrize(
+    ("demo", "layer"), [("or-corridor", "wall (obstacle)"), ("adaptive-dnn", "true drift")]
+)
+def test_save_draws_the_demos_own_layers_as_the_gallery_does(tmp_path, capsys, demo, layer):
+    """--save uses the scenario's animation: the wall and gates, the drift field."""
+    import matplotlib.pyplot as plt
+
+    from cbfdocs.cli import run_config
+    from cbfdocs.scenarios import get_demo
+
+    out = tmp_path / "run.mp4"
+    assert main(["run", demo, "--steps", "8", "--save", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    spec = get_demo(demo)
+    report = run_config(demo, spec.config_cls(), steps=8)
+    movie = report["_scenario"].animation(report["_trajectory"], title="test")
+    labels = [
+        t.get_text()
+        for ax in movie._fig.axes
+        if ax.get_legend()
+        for t in ax.get_legend().get_texts()
+    ]
+    assert any(label.startswith(layer) for label in labels), labels
+    plt.close(movie._fig)

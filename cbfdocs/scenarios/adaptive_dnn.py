@@ -1105,6 +1105,26 @@ class AdaptiveDNNScenario(ObstacleCourse):
 
     # --------------------------------------------------------------------------- metrics
 
+    def animation(self, traj: Trajectory, **options: Any) -> Any:
+        """The run with the true and learned drift and the feedback losses drawn, as on the
+        page (used by ``cbfdocs run adaptive-dnn --save``).
+
+        Parameters
+        ----------
+        traj : Trajectory
+            A run of this scenario.
+        **options
+            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            The animation.
+        """
+        from ..viz.drift import animate_adaptive
+
+        return animate_adaptive(traj, **options)
+
     def warnings(self) -> list[str]:
         """Settings that are valid but undo part of a guarantee, one sentence each.
 

@@ -552,6 +552,26 @@ class OrCorridor(ObstacleCourse):
         narrow = bool(widths.size) and cfg.dt * cfg.u_max > (1.0 - a) * float(widths.min()) / 2
         return cfg.filter in ("mcbf", "scalar-max") and a <= 1.0 and not narrow
 
+    def animation(self, traj: Trajectory, **options: Any) -> Any:
+        """The run with the wall, its gates and the holding branch drawn, as on the page
+        (used by ``cbfdocs run or-corridor --save``).
+
+        Parameters
+        ----------
+        traj : Trajectory
+            A run of this scenario.
+        **options
+            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            The animation.
+        """
+        from ..viz.corridor import animate_corridor
+
+        return animate_corridor(traj, **options)
+
     def warnings(self) -> list[str]:
         """Settings that are valid but undo part of a guarantee, one sentence each.
 
