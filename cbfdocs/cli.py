@@ -289,6 +289,11 @@ def _print_list(demo: str | None) -> None:
             for row in describe(spec.config_cls):
                 default = row.default if len(row.default) <= 24 else row.default[:21] + "..."
                 print(f"  {row.key:16s} {default:24s} {row.unit:8s} {row.help}; {row.form}")
+            units = spec.make.report_units  # type: ignore[attr-defined]
+            if units:
+                print("  report counts:")
+                for key, unit in units.items():
+                    print(f"    {key:20s} {unit}")
 
 
 def _run(args: argparse.Namespace) -> None:

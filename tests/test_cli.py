@@ -602,3 +602,12 @@ def test_save_draws_the_demos_own_layers_as_the_gallery_does(tmp_path, capsys, d
     ]
     assert any(label.startswith(layer) for label in labels), labels
     plt.close(movie._fig)
+
+
+def test_list_says_what_the_counts_of_group_demos_count(capsys):
+    assert main(["list", "multi-agent"]) == 0
+    out = capsys.readouterr().out
+    assert "report counts:" in out and "infeasible_steps" in out and "agent-steps" in out
+    assert "pair-steps" in out
+    assert main(["list", "point-robot"]) == 0
+    assert "report counts:" not in capsys.readouterr().out  # plain steps: nothing to say

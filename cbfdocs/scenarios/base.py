@@ -10,7 +10,7 @@ fields of their configurations.
 from __future__ import annotations
 
 import dataclasses
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -131,6 +131,9 @@ class ObstacleCourse:
     class_k_gains: tuple[str, ...] = ()
     #: Whether the window offers to add and drag obstacles.
     obstacles_editable: bool = True
+    #: What the counts of the ``cbfdocs run`` report count, where it is not plain steps
+    #: (``cbfdocs list DEMO`` prints it): report key -> unit.
+    report_units: ClassVar[dict[str, str]] = {}
     config: Any
     t: float
     goal: np.ndarray

@@ -21,7 +21,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -481,6 +481,10 @@ class HerdingScenario(AgentGroup):
     name = "herding"
     class_k_gains = ("alpha1", "alpha2", "alpha")
     window_hint = "click: move the zone (targets) · drag: move a dog or a sheep"
+    report_units: ClassVar[dict[str, str]] = {
+        "breaches": "sheep-steps inside the protected zone",
+        "dog_status_counts": "dog-steps per status",
+    }
 
     def __init__(self, config: HerdingConfig | None = None) -> None:
         self.config = config or HerdingConfig()

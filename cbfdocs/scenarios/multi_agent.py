@@ -818,6 +818,13 @@ class MultiAgentScenario(AgentGroup):
     name = "multi-agent"
     class_k_gains = ("alpha",)
     window_hint = "click: move the group goal (pen) · drag: move an agent"
+    report_units: ClassVar[dict[str, str]] = {
+        "violations": "pair-steps: a pair closer than d_safe at a step",
+        "infeasible_steps": "agent-steps whose QP had no solution",
+        "qp_infeasible_steps": "steps at which some QP had no solution",
+        "status_counts": "agent-steps per status",
+        "broken_row_steps": "pair-steps whose row the applied inputs break",
+    }
 
     def __init__(self, config: MultiAgentConfig | None = None) -> None:
         self.config = config or MultiAgentConfig()
