@@ -44,6 +44,7 @@ from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
 from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, numeric
+from cbfdocs.viz.herd import herd_overlay
 from cbfdocs.viz.style import COMPARISON_COLORS
 
 explorer = Explorer.from_grid(
@@ -72,63 +73,11 @@ explorer.publish()
 # goal.
 
 
-def herd_overlay(traj, n_dogs, radius):
-    """Sheep in blue and the dogs' repulsion radii, for :func:`cbfdocs.viz.animate`."""
-    from matplotlib.collections import EllipseCollection
-
-    def build(ax, xlim, ylim):
-        common = dict(
-            units="xy", offsets=np.zeros((0, 2)), offset_transform=ax.transData
-        )
-        sheep = EllipseCollection(
-            [], [], [], facecolors=COMPARISON_COLORS[0], zorder=8, **common
-        )
-        rings = EllipseCollection(
-            [],
-            [],
-            [],
-            facecolors="none",
-            edgecolors="#555555",
-            linestyles=":",
-            linewidths=1.0,
-            zorder=4,
-            **common,
-        )
-        ax.add_collection(sheep)
-        ax.add_collection(rings)
-        ax.text(
-            0.99,
-            0.01,
-            "blue: sheep · dotted: repulsion radius √(k_r/s_g)",
-            transform=ax.transAxes,
-            ha="right",
-            va="bottom",
-            fontsize=9,
-            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
-        )
-
-        def draw(k):
-            x = traj.x[k]
-            inside = traj.extras["zone_distance"][k] < 0
-            size = np.full(len(x) - n_dogs, 0.12)
-            sheep.set_offsets(x[n_dogs:])
-            sheep.set_widths(size), sheep.set_heights(size), sheep.set_angles(0 * size)
-            sheep.set_edgecolors(np.where(inside, SafetyStatus.VIOLATED.color, "black"))
-            ring = np.full(n_dogs, 2 * radius)
-            rings.set_offsets(x[:n_dogs])
-            rings.set_widths(ring), rings.set_heights(ring), rings.set_angles(0 * ring)
-            return [sheep, rings]
-
-        return draw
-
-    return build
-
-
 config = HerdingConfig()
 herd = HerdingScenario(config)
 run = simulate(herd, steps=300)
 metrics = herd.metrics(run)
-reach = float(np.sqrt(config.repulsion / config.sheep_speed))
+reach = herd.reach()  # √(k_r/s_g), drawn round each dog
 anim = animate(
     run,
     max_frames=80,
@@ -257,7 +206,7 @@ fig.tight_layout()
 drive = HerdingScenario(HerdingConfig(preset="drive", n_dogs=5, n_sheep=5))
 drive_run = simulate(drive, steps=400)
 drive_metrics = drive.metrics(drive_run)
-drive_reach = float(np.sqrt(config.repulsion / drive.config.home_speed))
+drive_reach = drive.reach()
 drive_anim = animate(
     drive_run,
     max_frames=60,

@@ -611,3 +611,20 @@ def test_list_says_what_the_counts_of_group_demos_count(capsys):
     assert "pair-steps" in out
     assert main(["list", "point-robot"]) == 0
     assert "report counts:" not in capsys.readouterr().out  # plain steps: nothing to say
+
+
+@pytest.mark.filterwarnings("ignore:Animation was deleted")
+def test_save_draws_the_sheep_apart_from_the_dogs(tmp_path, capsys):
+    import matplotlib.pyplot as plt
+
+    from cbfdocs.cli import run_config
+    from cbfdocs.scenarios.herding import HerdingConfig
+
+    out = tmp_path / "herd.mp4"
+    assert main(["run", "herding", "--steps", "8", "--save", str(out)]) == 0
+    assert out.stat().st_size > 1000
+    report = run_config("herding", HerdingConfig(), steps=8)
+    movie = report["_scenario"].animation(report["_trajectory"], title="test")
+    texts = [t.get_text() for t in movie._fig.axes[0].texts]
+    assert any(text.startswith("blue: sheep") for text in texts), texts
+    plt.close(movie._fig)

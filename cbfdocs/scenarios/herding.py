@@ -718,6 +718,31 @@ class HerdingScenario(AgentGroup):
             extras=extras,
         )
 
+    def reach(self) -> float:
+        """A dog's reach :math:`\\sqrt{k_r/s}` (m): inside it, one dog pushes a sheep faster
+        than the sheep's own speed (``sheep_speed``, or ``home_speed`` when driving)."""
+        return float(np.sqrt(self.config.repulsion / self.config.model.speed))
+
+    def animation(self, traj: Trajectory, **options: Any) -> Any:
+        """The run with the sheep apart from the dogs and each dog's reach, as on the page
+        (used by ``cbfdocs run herding --save``).
+
+        Parameters
+        ----------
+        traj : Trajectory
+            A run of this scenario.
+        **options
+            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            The animation.
+        """
+        from ..viz.herd import animate_herding
+
+        return animate_herding(traj, self.config.n_dogs, self.reach(), **options)
+
     def warnings(self) -> list[str]:
         """The class-K gain warnings, and a drive with fewer dogs than sheep.
 
