@@ -49,7 +49,9 @@ STATUS_COLORS: dict[SafetyStatus, str] = {
 STATUS_LABELS: dict[SafetyStatus, str] = {
     SafetyStatus.NOMINAL: "nominal (filter inactive)",
     SafetyStatus.MODIFIED: "filter modifying",
-    SafetyStatus.INFEASIBLE: "infeasible: emergency stop",
+    # the fallback differs by demo (a stop in most; the least-violating input in demos 3
+    # and 4 and the cruise control): each page says which
+    SafetyStatus.INFEASIBLE: "infeasible: fallback input",
     SafetyStatus.VIOLATED: "constraint violated",
 }
 
