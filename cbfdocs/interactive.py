@@ -146,7 +146,7 @@ class PlayWindow:
         selectors = {}
         for col, spec in enumerate(self.spec.selectors):
             height = 0.035 * (len(spec.choices) + 1)
-            ax = self.fig.add_axes((0.70 + 0.15 * col, 0.43 - height, 0.14, height))
+            ax = self.fig.add_axes((0.70 + 0.15 * col, 0.41 - height, 0.14, height))
             ax.set_title(spec.key, fontsize=8, loc="left")
             current = getattr(self.scenario.config, spec.key)
             active = spec.choices.index(current) if current in spec.choices else 0

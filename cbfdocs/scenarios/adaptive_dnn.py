@@ -394,7 +394,7 @@ class AdaptiveDNNScenario(ObstacleCourse):
     name = "adaptive-dnn"
     class_k_gains = ("gamma",)
     #: The window's readouts start higher: this demo has two panels of them.
-    readout_top = 0.52
+    readout_top = 0.52  # below the scene legend (14 tight rows), above the demo buttons
 
     def __init__(self, config: AdaptiveDNNConfig | None = None) -> None:
         self.config = config or AdaptiveDNNConfig()

@@ -166,6 +166,7 @@ class OrCorridor(ObstacleCourse):
     #: The window's hint: presses near the wall grab a gate.
     drag_hint = "drag: move a gate"
     obstacles_editable = False  # a wall and its gates: no "Add obstacle" button
+    readout_top = 0.59  # below the scene legend, above the filter selector
 
     def __init__(self, config: OrCorridorConfig | None = None) -> None:
         self.config = config or OrCorridorConfig()

@@ -151,6 +151,7 @@ class DriftOverlay:
             bbox_to_anchor=(1.01, 1.0),
             fontsize=SCENE_STYLE.legend_fontsize,
             frameon=False,
+            labelspacing=0.25,  # fourteen entries: tight rows leave room for the readouts
         )
 
     def update(
