@@ -350,7 +350,21 @@ class PlayWindow:
             except DefectError as exc:
                 self.paused = True
                 self.ax.set_xlabel(f"paused: {exc}", fontsize=7, wrap=True)
+            self._widen_view_to_agents()
         self.render()
+
+    def _widen_view_to_agents(self) -> None:
+        """Widen the view (never narrow it) when agents leave it: a fleeing flock stays in
+        sight. Only a scenario that describes its arena (N agents) has one to follow."""
+        if not hasattr(self.scenario, "view_limits"):
+            return
+        (x0, x1), (y0, y1) = self.scenario.view_limits()
+        (a0, a1), (b0, b1) = self.ax.get_xlim(), self.ax.get_ylim()
+        wider = (min(x0, a0), max(x1, a1)), (min(y0, b0), max(y1, b1))
+        if wider != ((a0, a1), (b0, b1)):
+            self.ax.set_xlim(*wider[0])
+            self.ax.set_ylim(*wider[1])
+            self._background = None
 
     # ------------------------------------------------------------------------- events
 

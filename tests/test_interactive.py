@@ -191,3 +191,11 @@ def test_every_slider_lies_inside_the_window(demo):
 def test_window_hints_name_what_a_drag_moves():
     with open_window("connectivity", dpi=50) as window:
         assert "move an agent" in window.ax.get_title() and "obstacle" not in window.ax.get_title()
+
+
+def test_the_herding_window_keeps_a_fleeing_flock_in_view():
+    with open_window("herding", dpi=50) as window:
+        window.advance(250)
+        (x0, x1), (y0, y1) = window.ax.get_xlim(), window.ax.get_ylim()
+        x = window.scenario.x
+        assert np.all((x[:, 0] >= x0) & (x[:, 0] <= x1) & (x[:, 1] >= y0) & (x[:, 1] <= y1))
