@@ -1170,7 +1170,7 @@ class AdaptiveDNNScenario(ObstacleCourse):
             ``initial_approximation_error`` and ``final_approximation_error``
             (:math:`\\|f(x) - \\Phi(x, \\hat\\theta)\\|` at the robot, first and last row),
             ``final_rms_error`` (over the workspace grid), ``max_theta_norm`` (the largest
-            :math:`\|\hat\theta\|` of the run: at most ``theta_max``, the projection
+            :math:`\\|\\hat\\theta\\|` of the run: at most ``theta_max``, the projection
             radius; equal to it when the projection acted),
             ``max_gamma_norm`` (the bound :math:`\\bar g \\ge \\|\\Gamma\\|`),
             ``max_estimation_error`` and ``estimator_bound_violations`` (rows with feedback
