@@ -380,14 +380,11 @@ def _write_atomically(path: Path, write: Callable[[Path], None]) -> None:
 
 
 def _save_animation(scenario: Any, traj: Trajectory, title: str, path: Path) -> None:
-    """The scenario's own animation if it has one (demo 3 draws its field), else the plain
-    scene animation."""
-    from .viz import animate, configure_ffmpeg
+    """The scenario's animation: the scene, with the demo's own layers where it has some."""
+    from .viz import configure_ffmpeg
 
     configure_ffmpeg()
-    make = getattr(scenario, "animation", None)
-    movie = make(traj, title=title) if make is not None else animate(traj, title=title)
-    movie.save(str(path))
+    scenario.animation(traj, title=title).save(str(path))
 
 
 def write_csv(traj: Trajectory, path: Path) -> None:

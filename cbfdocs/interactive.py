@@ -72,9 +72,10 @@ class PlayWindow:
         self.scenario = scenario
         self.ax = fig.add_axes((0.06, 0.36, 0.62, 0.58))
         agents = self.scenario.scene().agent_status is not None
-        if hasattr(scenario, "view_limits"):  # N agents: the arena follows the layout
-            xlim, ylim = scenario.view_limits()
-        options = getattr(scenario, "scene_options", {})  # e.g. the cruise control's cars
+        limits = scenario.view_limits()  # N agents, the road: the arena follows the layout
+        if limits is not None:
+            xlim, ylim = limits
+        options = scenario.scene_options  # e.g. the cruise control's cars
         self.renderer = SceneRenderer(
             self.ax,
             xlim,
@@ -83,18 +84,16 @@ class PlayWindow:
             agents=agents,
             **options,
         )
-        drag_hint = getattr(scenario, "drag_hint", "drag: move obstacle")
-        hint = getattr(scenario, "window_hint", f"click: set goal · {drag_hint}")
+        hint = scenario.window_hint or f"click: set goal · {scenario.drag_hint}"
         self.ax.set_title(f"{spec.title}\n{hint}", fontsize=10)
         # a demo with more readouts starts them higher; selectors go under the readouts
-        top = getattr(scenario, "readout_top", 0.60 if spec.selectors else 0.40)
+        top = scenario.readout_top or (0.60 if spec.selectors else 0.40)
         self.readout_labels = fig.text(READOUT_X, top, "", fontsize=9, va="top", ha="left")
         self.readout = fig.text(READOUT_X, top, "", family="monospace", fontsize=9, va="top")
         # a refused action (a slider value, a choice, a button) is said here, inside the
         # figure and wrapped, until the next accepted one
         self.message = fig.text(0.01, 0.008, "", fontsize=8, color="#d62728", va="bottom")
-        make_overlay = getattr(scenario, "window_overlay", None)  # e.g. demo 3's field arrows
-        self.overlay = make_overlay(self.ax, xlim, ylim) if make_overlay else None
+        self.overlay = scenario.window_overlay(self.ax, xlim, ylim)  # e.g. demo 3's field
         self.sliders = self._make_sliders()
         self.selectors = self._make_selectors()
         self.buttons = self._make_buttons()
@@ -128,7 +127,7 @@ class PlayWindow:
         pitch = min(0.05, 0.21 / max(1, len(self.spec.sliders) - 1))  # all above y = 0.03
         for row, spec in enumerate(self.spec.sliders):
             ax = self.fig.add_axes((0.12, 0.24 - pitch * row, 0.45, min(0.03, 0.7 * pitch)))
-            value = getattr(self.scenario.config, spec.key)
+            value = vars(self.scenario.config)[spec.key]
             low, high = spec.low, spec.high
             if value is not None:
                 low, high = min(low, float(value)), max(high, float(value))
@@ -148,7 +147,7 @@ class PlayWindow:
             height = 0.035 * (len(spec.choices) + 1)
             ax = self.fig.add_axes((0.70 + 0.15 * col, 0.41 - height, 0.14, height))
             ax.set_title(spec.key, fontsize=8, loc="left")
-            current = getattr(self.scenario.config, spec.key)
+            current = vars(self.scenario.config)[spec.key]
             active = spec.choices.index(current) if current in spec.choices else 0
             radio = RadioButtons(ax, spec.choices, active=active)
             for label in radio.labels:
@@ -160,7 +159,7 @@ class PlayWindow:
     def _make_buttons(self) -> dict[str, Button]:
         buttons = {}
         actions: list[tuple[str, Callable[[], None]]] = [("Reset", self.reset)]
-        if getattr(self.scenario, "obstacles_editable", True):
+        if self.scenario.obstacles_editable:
             actions.append(("Add obstacle", self.add_obstacle))
         actions.append(("Pause", self.toggle_pause))
         for col, (label, action) in enumerate(actions):
@@ -168,7 +167,7 @@ class PlayWindow:
             button = Button(ax, label)
             button.on_clicked(partial(_call_ignoring_event, action))
             buttons[label] = button
-        names = getattr(self.scenario, "disturbance_names", ())
+        names = self.scenario.disturbance_names
         width = min(0.09, 0.285 / max(1, len(names)) - 0.005)  # one row, whatever the count
         for col, name in enumerate(names):
             ax = self.fig.add_axes((0.70 + (width + 0.005) * col, 0.14, width, 0.06))
@@ -179,9 +178,7 @@ class PlayWindow:
             buttons[name] = button
         # a demo's own buttons (demo 4: feedback, network shape, rebuild), one row above;
         # each action returns the button's new label, or None to keep it
-        extra: dict[str, Callable[[], str | None]] = getattr(
-            self.scenario, "window_buttons", dict
-        )()
+        extra: dict[str, Callable[[], str | None]] = self.scenario.window_buttons()
         width = min(0.09, 0.285 / max(1, len(extra)) - 0.005)
         for col, (label, press) in enumerate(extra.items()):
             ax = self.fig.add_axes((0.70 + (width + 0.005) * col, 0.22, width, 0.06))
@@ -265,7 +262,7 @@ class PlayWindow:
 
     def _show_value_in_force(self, key: str) -> None:
         """Move a slider back to the value the scenario runs with (after a refusal)."""
-        slider, value = self.sliders[key], getattr(self.scenario.config, key)
+        slider, value = self.sliders[key], vars(self.scenario.config)[key]
         slider.eventson = False
         try:
             if value is None:
@@ -278,7 +275,7 @@ class PlayWindow:
 
     def _show_choice_in_force(self, key: str) -> None:
         """Select the choice the scenario runs with again (after a refusal)."""
-        radio, value = self.selectors[key], getattr(self.scenario.config, key)
+        radio, value = self.selectors[key], vars(self.scenario.config)[key]
         choices = [label.get_text() for label in radio.labels]
         if value in choices:
             radio.eventson = False
@@ -289,9 +286,10 @@ class PlayWindow:
 
     def _follow_view(self) -> None:
         """Refit the view to a scenario that describes its arena (N agents); redraw fully."""
-        if not hasattr(self.scenario, "view_limits"):
+        limits = self.scenario.view_limits()
+        if limits is None:
             return
-        (x0, x1), (y0, y1) = self.scenario.view_limits()
+        (x0, x1), (y0, y1) = limits
         if (x0, x1) != self.ax.get_xlim() or (y0, y1) != self.ax.get_ylim():
             self.ax.set_xlim(x0, x1)
             self.ax.set_ylim(y0, y1)
@@ -316,7 +314,7 @@ class PlayWindow:
     def toggle(self, name: str) -> None:
         """Switch a disturbance of the scenario on or off (demo 3)."""
         self.scenario.toggle_disturbance(name)
-        for other in getattr(self.scenario, "disturbance_names", ()):  # one may turn another off
+        for other in self.scenario.disturbance_names:  # one may turn another off
             self.buttons[other].label.set_text(self._toggle_label(other))
         self.render()
 
@@ -356,9 +354,10 @@ class PlayWindow:
     def _widen_view_to_agents(self) -> None:
         """Widen the view (never narrow it) when agents leave it: a fleeing flock stays in
         sight. Only a scenario that describes its arena (N agents) has one to follow."""
-        if not hasattr(self.scenario, "view_limits"):
+        limits = self.scenario.view_limits()
+        if limits is None:
             return
-        (x0, x1), (y0, y1) = self.scenario.view_limits()
+        (x0, x1), (y0, y1) = limits
         (a0, a1), (b0, b1) = self.ax.get_xlim(), self.ax.get_ylim()
         wider = (min(x0, a0), max(x1, a1)), (min(y0, b0), max(y1, b1))
         if wider != ((a0, a1), (b0, b1)):
@@ -374,15 +373,7 @@ class PlayWindow:
         A scenario with ``handle_at(x, y)`` (demo 6: its gates) says itself what a press at
         the point grabs; ``move_obstacle`` then drags that item.
         """
-        handle_at = getattr(self.scenario, "handle_at", None)
-        if handle_at is not None:
-            return handle_at(x, y)
-        obstacles = self.scenario.obstacles
-        if len(obstacles) == 0:
-            return None
-        distance = np.linalg.norm(obstacles.centers - np.array([x, y]), axis=1)
-        hits = np.flatnonzero(distance <= obstacles.safe_radii)
-        return int(hits[np.argmin(distance[hits])]) if hits.size else None
+        return self.scenario.handle_at(x, y)
 
     def _on_press(self, event: Event) -> None:
         if not isinstance(event, MouseEvent) or event.inaxes is not self.ax:
@@ -403,12 +394,11 @@ class PlayWindow:
 
     def _agent_at(self, x: float, y: float) -> int | None:
         """The agent under a press, for scenarios of N agents (demo 5), else None."""
-        finder = getattr(self.scenario, "agent_at", None)
-        return None if finder is None else finder(x, y)
+        return self.scenario.agent_at(x, y)
 
     def _grabs_robot(self, x: float, y: float) -> bool:
         """A press on the robot of a scenario that can be repositioned (demo 3) drags it."""
-        if not hasattr(self.scenario, "set_position"):
+        if not self.scenario.robot_draggable:
             return False
         position = np.asarray(self.scenario.scene().position)
         return bool(np.hypot(x - position[0], y - position[1]) <= 2.5 * ROBOT_RADIUS)

@@ -709,7 +709,7 @@ class AdaptiveCruise(ObstacleCourse):
             u=np.array([float(u[0]) / mass, 0.0]),
         )
 
-    def animation(self, traj: Trajectory, title: str = "") -> Any:
+    def animation(self, traj: Trajectory, title: str = "", **options: Any) -> Any:
         """An mp4-ready animation of a run on the road (``cbfdocs run adaptive-cruise --save``).
 
         Parameters

@@ -392,6 +392,8 @@ class AdaptiveDNNScenario(ObstacleCourse):
     """
 
     name = "adaptive-dnn"
+    #: The drifts the window offers as buttons (``toggle_disturbance`` takes one).
+    disturbance_names = DRIFT_NAMES
     class_k_gains = ("gamma",)
     #: The window's readouts start higher: this demo has two panels of them.
     readout_top = 0.52  # below the scene legend (14 tight rows), above the demo buttons
@@ -409,10 +411,6 @@ class AdaptiveDNNScenario(ObstacleCourse):
         """Control step (s)."""
         return self.config.dt
 
-    @property
-    def disturbance_names(self) -> tuple[str, ...]:
-        """The drifts the window offers as buttons (``toggle_disturbance`` takes one)."""
-        return DRIFT_NAMES
 
     def reset(self) -> None:
         """Back to the start with a fresh network (He initialisation from ``seed``)."""

@@ -23,7 +23,7 @@ from ..errors import (
     shown,
 )
 from ..params import changed_settings, setting
-from ..sim import StepRecord
+from ..sim import StepRecord, Trajectory
 from ..status import SafetyStatus, classify, classify_each
 from ..viz.scene import Scene
 
@@ -134,12 +134,117 @@ class ObstacleCourse:
     #: What the counts of the ``cbfdocs run`` report count, where it is not plain steps
     #: (``cbfdocs list DEMO`` prints it): report key -> unit.
     report_units: ClassVar[dict[str, str]] = {}
+    # --- what the window (cbfdocs play) reads; every demo has these, most the defaults
+    #: :class:`~cbfdocs.viz.SceneRenderer` options of the window (the cruise's cars).
+    scene_options: ClassVar[dict[str, Any]] = {}
+    #: What a drag does, shown in the window's title.
+    drag_hint: str = "drag: move obstacle"
+    #: The whole hint line of the window's title; None: "click: set goal · <drag_hint>".
+    window_hint: str | None = None
+    #: Top of the window's readouts (figure fraction); None: the window's default.
+    readout_top: float | None = None
+    #: Disturbances the window offers buttons for (demo 3).
+    disturbance_names: tuple[str, ...] = ()
+    #: Whether a press on the robot drags it (``set_position``; demo 3).
+    robot_draggable: bool = False
     config: Any
     t: float
     goal: np.ndarray
     obstacles: CircleObstacles
     trail: list[np.ndarray]
     last: StepRecord | None
+
+    def view_limits(self) -> tuple[tuple[float, float], tuple[float, float]] | None:
+        """The window's view ``((x0, x1), (y0, y1))`` (m); None: the window's default.
+
+        Returns
+        -------
+        tuple or None
+            Limits a demo with its own arena gives (N agents, the road).
+        """
+        return None
+
+    def window_overlay(self, ax: Any, xlim: tuple[float, float], ylim: tuple[float, float]) -> Any:
+        """The demo's extra layers in the window (demo 3's field arrows); None: none.
+
+        Parameters
+        ----------
+        ax : matplotlib.axes.Axes
+            The scene's axes.
+        xlim, ylim : tuple of float
+            View limits (m).
+
+        Returns
+        -------
+        object or None
+            An overlay with ``artists`` and ``show_scenario(scenario)``.
+        """
+        return None
+
+    def window_buttons(self) -> dict[str, Any]:
+        """The demo's own buttons in the window: label -> action returning a new label.
+
+        Returns
+        -------
+        dict
+            Empty for most demos (demo 4: feedback, network shape, rebuild).
+        """
+        return {}
+
+    def handle_at(self, x: float, y: float) -> int | None:
+        """What a press at ``(x, y)`` grabs for :meth:`move_obstacle`: the obstacle whose safe
+        disc holds the point (demo 6: a gate; the cruise: the lead car), or None.
+
+        Parameters
+        ----------
+        x, y : float
+            The point (m).
+
+        Returns
+        -------
+        int or None
+            The handle.
+        """
+        if len(self.obstacles) == 0:
+            return None
+        distance = np.linalg.norm(self.obstacles.centers - np.array([x, y]), axis=1)
+        hits = np.flatnonzero(distance <= self.obstacles.safe_radii)
+        return int(hits[np.argmin(distance[hits])]) if hits.size else None
+
+    def agent_at(self, x: float, y: float) -> int | None:
+        """The agent under a press (N-agent demos), or None.
+
+        Parameters
+        ----------
+        x, y : float
+            The point (m).
+
+        Returns
+        -------
+        int or None
+            The agent's index.
+        """
+        return None
+
+    def animation(self, traj: Trajectory, **options: Any) -> Any:
+        """The run as an animation (``cbfdocs run DEMO --save``, the gallery videos); demos
+        with layers of their own (a field, a wall, a flock) draw them too.
+
+        Parameters
+        ----------
+        traj : Trajectory
+            A run of this scenario.
+        **options
+            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
+
+        Returns
+        -------
+        matplotlib.animation.FuncAnimation
+            The animation.
+        """
+        from ..viz.animation import animate
+
+        return animate(traj, **options)
 
     def final_record(self) -> StepRecord:
         """The current state with zero inputs (each scenario implements it)."""

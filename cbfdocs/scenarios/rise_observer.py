@@ -254,6 +254,9 @@ class RiseObserverScenario(ObstacleCourse):
     """
 
     name = "rise-observer"
+    #: Names of the switchable disturbances (``toggle_disturbance`` takes one).
+    disturbance_names = DISTURBANCE_NAMES
+    robot_draggable = True  # the window drags the robot (set_position)
     class_k_gains = ("gamma",)
     system = SingleIntegrator(2)  # the nominal model; the disturbance is unknown to it
 
@@ -268,10 +271,6 @@ class RiseObserverScenario(ObstacleCourse):
         """Control step (s)."""
         return self.config.dt
 
-    @property
-    def disturbance_names(self) -> tuple[str, ...]:
-        """Names of the switchable disturbances (``toggle_disturbance`` takes one)."""
-        return DISTURBANCE_NAMES
 
     def reset(self) -> None:
         """Back to the start: goal, obstacles, disturbances and a fresh observer."""
