@@ -13,13 +13,14 @@ SPHINX := $(VENV)/bin/sphinx-build -W -n --keep-going
 BUILD := docs/_build
 CHROMIUM ?= /usr/bin/chromium
 
-.PHONY: help venv html html-noplot serve test lint pytest chromium bench clean
+.PHONY: help venv html html-noplot serve test lint check-config pytest chromium bench clean
 
 help:
 	@echo "make html         build the course site into $(BUILD)/html (runs every demo)"
 	@echo "make html-noplot  build the site without running the gallery (fast prose edits)"
 	@echo "make serve        serve the built site on http://127.0.0.1:8000"
 	@echo "make test         lint, unit/property/gallery tests, strict site build, browser checks"
+	@echo "make check-config the publishing workflow, .readthedocs.yaml and CITATION.cff"
 	@echo "make bench        speed and size figures, printed as a table"
 	@echo "make clean        remove build outputs (keeps .venv)"
 
@@ -45,6 +46,17 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff format --check cbfdocs tests gallery benchmarks docs/conf.py docs/_ext
 	$(VENV)/bin/mypy
 
+# The hosting files against their published schemas, offline: check-jsonschema's vendored
+# copies (--builtin-schema, never a download) and actionlint's own knowledge of the actions.
+WORKFLOWS := $(wildcard .github/workflows/*.yml)
+CHECK_JSONSCHEMA := $(VENV)/bin/check-jsonschema --builtin-schema
+check-config: $(STAMP)
+	$(CHECK_JSONSCHEMA) vendor.github-workflows $(WORKFLOWS)
+	$(CHECK_JSONSCHEMA) custom.github-workflows-require-timeout $(WORKFLOWS)
+	$(VENV)/bin/actionlint $(WORKFLOWS)
+	$(CHECK_JSONSCHEMA) vendor.readthedocs .readthedocs.yaml
+	$(CHECK_JSONSCHEMA) vendor.citation-file-format CITATION.cff
+
 # Chromium for the browser checks: installed from Debian when we may (root + apt),
 # otherwise the browser tests skip with a reason.
 chromium:
@@ -57,7 +69,7 @@ chromium:
 pytest: $(STAMP)
 	MPLBACKEND=Agg $(PY) -m pytest -q
 
-test: $(STAMP) lint chromium html
+test: $(STAMP) lint check-config chromium html
 	MPLBACKEND=Agg CBFDOCS_REQUIRE_SITE=1 $(PY) -m pytest -q
 
 bench: $(STAMP)

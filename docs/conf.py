@@ -51,6 +51,11 @@ extensions = [
     "offline_mathjax",
     "explorer_embed",
     "details",
+    # the hosted site: configured in the "Hosting" block at the end of this file
+    "sphinx_sitemap",
+    "notfound.extension",
+    "sphinxext.opengraph",
+    "hosting",
 ]
 
 templates_path = ["_templates"]
@@ -318,3 +323,77 @@ mathjax3_config = {
     "loader": {"load": []},
     "options": {"menuOptions": {"settings": {"explorer": False}}},
 }
+
+# -- Hosting: base URL, sitemap, 404 page, link previews, page dates, source links ------------
+# Everything a hosted copy needs (issue 30): docs/_ext/hosting.py says which environment
+# variables the publishing workflow sets, README "Hosting" how a fork publishes its copy.
+
+import os as _os
+
+from hosting import git_dates_available, hosting
+
+#: The repository the pages' source buttons link to: the one setting a fork changes (or it
+#: sets CBFDOCS_REPOSITORY_URL; the publishing workflow sets it to the repository it runs in).
+#: CITATION.cff names the same repository.
+REPOSITORY_URL = "https://github.com/cbfdocs/cbfdocs"
+
+_site = hosting(REPOSITORY_URL)
+hosting_root = str(ROOT)
+
+# Where the site is served: the sitemap and the link previews' absolute URLs, and the path
+# under which the 404 page (404.md) finds its styles and links, at any depth.
+html_baseurl = _site.baseurl
+sitemap_url_scheme = "{link}"
+sitemap_excludes = ["404.html", "search.html", "genindex.html", "py-modindex.html"]
+notfound_urls_prefix = _site.urls_prefix
+
+# Link previews: the page's title and first words; a demo page's image is its gallery
+# thumbnail (hosting.py), any other page's the course card. No generated social cards.
+ogp_site_url = _site.baseurl
+ogp_site_name = "cbfdocs — Control Barrier Functions"
+ogp_image = "_static/cbfdocs-card.png"
+ogp_image_alt = "cbfdocs: a robot kept outside an obstacle's safety margin"
+ogp_description_length = 200
+ogp_social_cards = {"enable": False}
+
+# "Last updated" on every page: the last commit of the page's source (a gallery page: its
+# script; an API page: its module). Outside a git checkout (an unpacked archive) it is the
+# date of the build.
+html_last_updated_fmt = "%Y-%m-%d"
+if git_dates_available(ROOT):
+    extensions.append("sphinx_last_updated_by_git")
+    git_last_updated_timezone = "UTC"
+    # generated pages (gallery, API) keep their "download source" (.rst) button
+    git_untracked_show_sourcelink = True
+    sitemap_show_lastmod = True
+
+# Source links: the repository, and each page's own file in it ("Show source", "Suggest
+# edit"): a gallery page's script, an API page's module (hosting.py), not a generated .rst.
+# They are links, nothing is requested from the repository's host.
+html_theme_options.update(
+    {
+        "repository_url": _site.repository_url,
+        "repository_branch": _site.branch,
+        "path_to_docs": "docs",
+        "use_repository_button": True,
+        "use_source_button": True,
+        "use_edit_page_button": True,
+        # The licences, in every page's footer.
+        "extra_footer": (
+            "Text and figures: "
+            '<a href="https://creativecommons.org/licenses/by/4.0/">CC BY 4.0</a>; '
+            f'code: <a href="{_site.repository_url}/blob/{_site.branch}/LICENSE">MIT</a>. '
+            f'<a href="{_site.repository_url}/blob/{_site.branch}/CITATION.cff">'
+            "Cite this course</a>."
+        ),
+    }
+)
+html_context.update(
+    {
+        "edit_page_provider_name": "GitHub",
+        "edit_page_url_template": (
+            f"{_site.repository_url}/edit/{_site.branch}/"
+            "{{ cbfdocs_source_path or (doc_path + file_name) }}"
+        ),
+    }
+)
