@@ -328,8 +328,6 @@ mathjax3_config = {
 # Everything a hosted copy needs (issue 30): docs/_ext/hosting.py says which environment
 # variables the publishing workflow sets, README "Hosting" how a fork publishes its copy.
 
-import os as _os
-
 from hosting import git_dates_available, hosting
 
 #: The repository the pages' source buttons link to: the one setting a fork changes (or it

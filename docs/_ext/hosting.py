@@ -65,9 +65,7 @@ def _https_repository(url: str) -> str:
 def hosting(default_repository: str, environ: Mapping[str, str] = os.environ) -> Hosting:
     """Read the hosting settings of this build from the environment (see the module doc)."""
     baseurl = (
-        environ.get("CBFDOCS_BASEURL")
-        or environ.get("READTHEDOCS_CANONICAL_URL")
-        or LOCAL_BASEURL
+        environ.get("CBFDOCS_BASEURL") or environ.get("READTHEDOCS_CANONICAL_URL") or LOCAL_BASEURL
     ).strip()
     parts = urlsplit(baseurl)
     if parts.scheme not in ("http", "https") or not parts.netloc:
