@@ -353,10 +353,11 @@ ogp_image = "_static/cbfdocs-card.png"
 ogp_image_alt = "cbfdocs: a robot kept outside an obstacle's safety margin"
 ogp_description_length = 200
 ogp_social_cards = {"enable": False}
+ogp_enable_meta_description = False  # hosting.py writes it, with the same text
 
 # "Last updated" on every page: the last commit of the page's source (a gallery page: its
-# script; an API page: its module). Outside a git checkout (an unpacked archive) it is the
-# date of the build.
+# script; an API page: its module). Outside a git checkout with its whole history (an
+# unpacked archive, a shallow clone) it is the date of the build.
 html_last_updated_fmt = "%Y-%m-%d"
 if git_dates_available(ROOT):
     extensions.append("sphinx_last_updated_by_git")

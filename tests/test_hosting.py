@@ -319,6 +319,67 @@ def test_page_sources(pagename: str, suffix: str, expected: str | None) -> None:
         assert (ROOT / expected).is_file()
 
 
+@pytest.mark.parametrize(
+    ("tex", "text"),
+    [
+        (r"\dot x = u", "ẋ = u"),
+        (r"\mathcal{C} = \{x : h(x) \ge 0\}", "C = {x : h(x) ≥ 0}"),
+        (r"\dot h(x, u) \ge -\alpha\, h(x)", "ḣ(x, u) ≥ -α h(x)"),
+        (r"u_{\mathrm{nom}} = k(x_g - x)", "u_nom = k(x_g - x)"),
+        (r"\frac{a+b}{2}", "(a+b)/2"),
+        (r"\lambda_2(L) \in \mathbb{R}", "λ_2(L) ∈ ℝ"),
+        (r"N^{2/3}", "N^(2/3)"),
+    ],
+)
+def test_preview_text_reads_math_as_text(tex: str, text: str) -> None:
+    assert hosting.tex_to_text(tex) == text
+
+
+def test_page_description_skips_notes_and_code_and_cuts_at_a_word() -> None:
+    from docutils import nodes
+
+    doc = nodes.document("", "")
+    doc += nodes.title("", "The title")
+    doc += nodes.note("", nodes.paragraph("", "Go to the end to download the full example code."))
+    doc += nodes.literal_block("", "print('code')")
+    doc += nodes.paragraph(
+        "",
+        "",
+        nodes.Text("A single integrator "),
+        nodes.math("", r"\dot x = u"),
+        nodes.Text(" drives."),
+    )
+    doc += nodes.paragraph("", "Then " + "many words " * 40)
+    text = hosting.page_description(doc, length=80)
+    assert text.startswith("A single integrator ẋ = u drives. Then many words")
+    assert len(text) <= 80 and text.endswith("…") and "Go to the end" not in text
+    assert "print" not in text and "The title" not in text
+    short = nodes.document("", "")
+    short += nodes.paragraph("", "Short.")
+    assert hosting.page_description(short) == "Short."
+
+
+def test_git_dates_need_the_whole_history(tmp_path: Path) -> None:
+    """Page dates come from git only in a full clone; elsewhere the build date is shown."""
+
+    def git(*args: str, cwd: Path) -> None:
+        subprocess.run(["git", *args], cwd=cwd, check=True, capture_output=True)
+
+    plain = tmp_path / "unpacked"
+    plain.mkdir()
+    assert not hosting.git_dates_available(plain)
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    git("init", "-q", cwd=repo)
+    for n in (1, 2):
+        (repo / "page.md").write_text(f"version {n}\n", encoding="utf-8")
+        git("add", "page.md", cwd=repo)
+        git("-c", "user.name=t", "-c", "user.email=t@t", "commit", "-qm", f"v{n}", cwd=repo)
+    assert hosting.git_dates_available(repo)
+    git("clone", "-q", "--depth", "1", repo.as_uri(), str(tmp_path / "shallow"), cwd=tmp_path)
+    assert not hosting.git_dates_available(tmp_path / "shallow")
+
+
 # -- the built site ---------------------------------------------------------------------------
 
 

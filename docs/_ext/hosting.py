@@ -21,10 +21,12 @@ date, and gives each demo page its gallery thumbnail as the link-preview image.
 
 from __future__ import annotations
 
+import html
 import os
 import re
 import shutil
 import subprocess
+import unicodedata
 from collections.abc import Mapping
 from dataclasses import dataclass
 from importlib.util import find_spec
@@ -32,7 +34,17 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import urlsplit
 
-__all__ = ["LOCAL_BASEURL", "Hosting", "git_dates_available", "hosting", "source_path"]
+from docutils import nodes
+
+__all__ = [
+    "LOCAL_BASEURL",
+    "Hosting",
+    "git_dates_available",
+    "hosting",
+    "page_description",
+    "source_path",
+    "tex_to_text",
+]
 
 #: Where ``make serve`` serves the site: the base URL of a build made for local reading.
 LOCAL_BASEURL = "http://127.0.0.1:8000/"
@@ -91,17 +103,30 @@ def hosting(default_repository: str, environ: Mapping[str, str] = os.environ) ->
 
 
 def git_dates_available(root: Path) -> bool:
-    """Whether ``root`` is inside a git work tree (the per-page "last updated" dates)."""
+    """Whether ``root`` is in a git work tree with its whole history.
+
+    The per-page "last updated" dates come from it. In a shallow clone the oldest commit
+    present stands for all history before it, and sphinx-last-updated-by-git warns about
+    (and the strict build fails on) every page last changed there; such a build, like one
+    from an unpacked archive, shows the date of the build instead.
+    """
     try:
         out = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "--is-inside-work-tree"],
+            [
+                "git",
+                "-C",
+                str(root),
+                "rev-parse",
+                "--is-inside-work-tree",
+                "--is-shallow-repository",
+            ],
             capture_output=True,
             text=True,
             check=False,
         )
     except OSError:
         return False
-    return out.returncode == 0 and out.stdout.strip() == "true"
+    return out.returncode == 0 and out.stdout.split() == ["true", "false"]
 
 
 def _gallery_dirs(config: Any) -> tuple[str, str]:
@@ -148,14 +173,188 @@ def source_path(
     return None
 
 
-def _note_gallery_dependency(app: Any, docname: str, source: list[str]) -> None:
-    """A gallery page depends on its script: its "last updated" date is the script's."""
+# -- descriptions for link previews ------------------------------------------------------------
+
+_SYMBOLS = {
+    **dict.fromkeys(("le", "leq"), "≤"),
+    **dict.fromkeys(("ge", "geq"), "≥"),
+    **dict.fromkeys(("ne", "neq"), "≠"),
+    **dict.fromkeys(("to", "rightarrow"), "→"),
+    **dict.fromkeys(("|", "lVert", "rVert", "Vert"), "‖"),
+    **dict.fromkeys(("ldots", "dots", "cdots"), "…"),
+    **dict.fromkeys((",", ";", ":", "quad", "qquad", " "), " "),
+    **dict.fromkeys(("left", "right", "big", "Big", "bigl", "bigr", "displaystyle", "!"), ""),
+    "in": "∈",
+    "notin": "∉",
+    "subset": "⊂",
+    "subseteq": "⊆",
+    "cup": "∪",
+    "cap": "∩",
+    "mapsto": "↦",
+    "infty": "∞",
+    "nabla": "∇",
+    "partial": "∂",
+    "cdot": "·",
+    "times": "×",
+    "top": "ᵀ",
+    "approx": "≈",
+    "sim": "∼",
+    "pm": "±",
+    "sum": "Σ",
+    "forall": "∀",
+    "exists": "∃",
+    "mid": "|",
+    "langle": "⟨",
+    "rangle": "⟩",
+    "{": "{",
+    "}": "}",
+    "alpha": "α",
+    "beta": "β",
+    "gamma": "γ",
+    "delta": "δ",
+    "epsilon": "ε",
+    "varepsilon": "ε",
+    "zeta": "ζ",
+    "eta": "η",
+    "theta": "θ",
+    "kappa": "κ",
+    "lambda": "λ",
+    "mu": "μ",
+    "nu": "ν",
+    "xi": "ξ",
+    "pi": "π",
+    "rho": "ρ",
+    "sigma": "σ",
+    "tau": "τ",
+    "phi": "φ",
+    "varphi": "φ",
+    "chi": "χ",
+    "psi": "ψ",
+    "omega": "ω",
+    "Gamma": "Γ",
+    "Delta": "Δ",
+    "Theta": "Θ",
+    "Lambda": "Λ",
+    "Sigma": "Σ",
+    "Phi": "Φ",
+    "Psi": "Ψ",
+    "Omega": "Ω",
+}
+_ACCENTS = {"dot": "\u0307", "ddot": "\u0308", "hat": "\u0302", "bar": "\u0304", "tilde": "\u0303"}
+_BLACKBOARD = {"R": "ℝ", "N": "ℕ", "Z": "ℤ", "Q": "ℚ", "C": "ℂ"}
+_ARG = r"(?:\{([^{}]*)\}|\s*(\\[A-Za-z]+|[A-Za-z0-9]))"  # {group} or one token
+
+
+def tex_to_text(tex: str) -> str:
+    """Inline TeX as plain text for a link preview: ``\\dot x \\ge -\\alpha h`` -> ``ẋ ≥ -α h``.
+
+    Link previews show text, not math: this reads the common commands of the course's
+    formulas as Unicode and drops the markup of the rest (braces, unknown commands' names
+    are kept as words).
+    """
+    text = tex.strip().replace("\\{", "\0lb").replace("\\}", "\0rb")  # literal braces
+
+    def group(arg: str) -> str:
+        return arg if re.fullmatch(r"\w+|\\[A-Za-z]+", arg) else f"({arg})"
+
+    text = re.sub(
+        r"\\frac\s*\{([^{}]*)\}\s*\{([^{}]*)\}",
+        lambda m: f"{group(m.group(1))}/{group(m.group(2))}",
+        text,
+    )
+    text = re.sub(r"\\sqrt\s*\{([^{}]*)\}", r"√(\1)", text)
+    text = re.sub(
+        r"\\mathbb\s*\{?([A-Z])\}?", lambda m: _BLACKBOARD.get(m.group(1), m.group(1)), text
+    )
+
+    def accent(m: re.Match[str]) -> str:
+        base = m.group(2) if m.group(2) is not None else m.group(3)
+        base = tex_to_text(base) if base.startswith("\\") else base
+        return base + _ACCENTS[m.group(1)]
+
+    text = re.sub(r"\\(" + "|".join(_ACCENTS) + r")\b" + _ARG, accent, text)
+    text = re.sub(
+        r"\\(?:mathrm|mathcal|mathbf|mathit|boldsymbol|text|textrm|operatorname)\s*\{([^{}]*)\}",
+        r"\1",
+        text,
+    )
+    text = re.sub(r"\\([A-Za-z]+|.)", lambda m: _SYMBOLS.get(m.group(1), m.group(1)), text)
+    text = re.sub(r"([_^])\{([^{}]*)\}", lambda m: m.group(1) + group(m.group(2)), text)
+    text = text.replace("{", "").replace("}", "").replace("\0lb", "{").replace("\0rb", "}")
+    return unicodedata.normalize("NFC", re.sub(r"\s+", " ", text).strip())
+
+
+#: Where the words of a page's description are not: notes and other boxes (a gallery page's
+#: download note), code, captions, sidebars, citations.
+_NOT_PROSE = (
+    nodes.Admonition,
+    nodes.admonition,
+    nodes.sidebar,
+    nodes.topic,
+    nodes.raw,
+    nodes.literal_block,
+    nodes.caption,
+    nodes.footnote,
+    nodes.citation,
+    nodes.table,
+    nodes.field_list,
+)
+
+
+def _prose(node: nodes.Node) -> str:
+    if isinstance(node, nodes.math):
+        return " " + tex_to_text(node.astext()) + " "
+    if isinstance(node, nodes.Text):
+        return str(node)
+    if isinstance(node, nodes.footnote_reference):
+        return ""
+    return "".join(_prose(child) for child in node.children)
+
+
+def page_description(doctree: nodes.Node, length: int = 200) -> str:
+    """The first words of a page's prose, at most ``length`` characters, math as text."""
+    words: list[str] = []
+    size = 0
+    for para in doctree.findall(nodes.paragraph):
+        parent, inside = para.parent, False
+        while parent is not None:
+            if isinstance(parent, _NOT_PROSE):
+                inside = True
+                break
+            parent = parent.parent
+        if inside:
+            continue
+        text = re.sub(r"\s+", " ", _prose(para)).strip()
+        text = re.sub(r"\s+([.,;:!?)\]])", r"\1", re.sub(r"([(\[])\s+", r"\1", text))
+        if not text:
+            continue
+        words.append(text)
+        size += len(text) + 1
+        if size > length:
+            break
+    text = " ".join(words)
+    if len(text) <= length:
+        return text
+    cut = text[: length - 1].rsplit(" ", 1)[0].rstrip(",;:")
+    return cut + "…"
+
+
+def _note_source_dependency(app: Any, docname: str, source: list[str]) -> None:
+    """A page made from another file (a gallery page from its script, the gallery's index
+    from its header) depends on that file: its "last updated" date is that file's."""
     examples, gallery = _gallery_dirs(app.config)
     if not gallery or not docname.startswith(gallery + "/"):
-        return
-    script = Path(app.srcdir, examples, docname[len(gallery) + 1 :] + ".py")
-    if script.is_file():
-        app.env.note_dependency(str(script.resolve()))
+        return  # API pages: autodoc records their modules itself
+    path = source_path(
+        docname,
+        "",
+        srcdir=Path(app.srcdir),
+        root=Path(app.config.hosting_root),
+        examples=examples,
+        gallery=gallery,
+    )
+    if path is not None:
+        app.env.note_dependency(str(Path(app.config.hosting_root, path).resolve()))
 
 
 def _thumbnail_url(app: Any, pagename: str, baseurl: str) -> str | None:
@@ -190,13 +389,20 @@ def _page_context(
     )
     if doctree is None:
         return
+    # the preview text: the page's first words, math as text (opengraph's own parser keeps
+    # TeX source and a gallery page's download note); also the page's <meta name=description>
+    meta = dict(context.get("meta") or {})  # a copy, so the environment keeps its own
+    description = page_description(doctree, config.ogp_description_length)
+    if description and "og:description" not in meta:
+        meta["og:description"] = description
+        context["metatags"] = context.get("metatags", "") + (
+            f'<meta name="description" content="{html.escape(description)}" />\n'
+        )
+    context["meta"] = meta
     image = _thumbnail_url(app, pagename, config.html_baseurl)
     if image:
-        # opengraph reads the page's metadata; a copy, so the environment keeps its own
-        meta = dict(context.get("meta") or {})
         meta.setdefault("og:image", image)
         meta.setdefault("og:image:alt", f"The {context.get('title', 'demo')} demo")
-        context["meta"] = meta
     if pagename == getattr(config, "notfound_pagename", "404"):
         context["metatags"] = context.get("metatags", "") + (
             '<meta name="robots" content="noindex" />\n'
@@ -205,7 +411,7 @@ def _page_context(
 
 def setup(app: Any) -> dict[str, Any]:
     app.add_config_value("hosting_root", "", "html")
-    app.connect("source-read", _note_gallery_dependency)
+    app.connect("source-read", _note_source_dependency)
     # before sphinxext-opengraph and the theme's source buttons (both at the default 500)
     app.connect("html-page-context", _page_context, priority=400)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
