@@ -342,7 +342,8 @@ hosting_root = str(ROOT)
 # under which the 404 page (404.md) finds its styles and links, at any depth.
 html_baseurl = _site.baseurl
 sitemap_url_scheme = "{link}"
-sitemap_excludes = ["404.html", "search.html", "genindex.html", "py-modindex.html"]
+# not documents: the 404 page, search, and the indices Sphinx and sphinx-proof generate
+sitemap_excludes = ["404.html", "search.html", "genindex.html", "py-modindex.html", "prf-prf.html"]
 notfound_urls_prefix = _site.urls_prefix
 
 # Link previews: the page's title and first words; a demo page's image is its gallery

@@ -49,8 +49,9 @@ import hosting  # noqa: E402
 site = _site_tests.site
 browser = _site_tests.browser
 
-#: Built pages that are not documents: left out of the sitemap on purpose.
-NOT_DOCUMENTS = {"404.html", "search.html", "genindex.html", "py-modindex.html"}
+#: Pages left out of the sitemap on purpose: the 404 page and the generated pages that have
+#: no source (search, the indices of Sphinx and of sphinx-proof).
+NOT_DOCUMENTS = {"404.html", "search.html", "genindex.html", "py-modindex.html", "prf-prf.html"}
 SITEMAP_NS = "http://www.sitemaps.org/schemas/sitemap/0.9"
 SKIP_DIRS = ("_static/", "_sources/", "_downloads/", "_images/")
 
@@ -380,6 +381,50 @@ def test_git_dates_need_the_whole_history(tmp_path: Path) -> None:
     assert not hosting.git_dates_available(tmp_path / "shallow")
 
 
+def _tiny_site(tmp_path: Path, extensions: list[str]) -> tuple[Path, Path]:
+    src, out = tmp_path / "src", tmp_path / "out"
+    src.mkdir()
+    (src / "conf.py").write_text(
+        f"import sys\nsys.path.insert(0, {str(ROOT / 'docs' / '_ext')!r})\n"
+        f"extensions = {extensions!r}\n"
+        "html_baseurl = 'https://example.org/course/'\n"
+        "sitemap_url_scheme = '{link}'\n"
+        f"hosting_root = {str(tmp_path)!r}\n",
+        encoding="utf-8",
+    )
+    (src / "index.rst").write_text("Home\n====\n\n.. toctree::\n\n   a\n   b\n", encoding="utf-8")
+    for name in "ab":
+        (src / f"{name}.rst").write_text(f"Page {name}\n======\n\nText.\n", encoding="utf-8")
+    return src, out
+
+
+def _build_sitemap(src: Path, out: Path) -> set[str]:
+    result = subprocess.run(
+        [_tool("sphinx-build"), "-q", "-b", "html", str(src), str(out)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert result.returncode == 0, result.stderr
+    return set(_sitemap(out))
+
+
+@pytest.mark.parametrize("fixed", [True, False], ids=["with-hosting", "sitemap-alone"])
+def test_sitemap_stays_complete_after_an_incremental_build(tmp_path: Path, fixed: bool) -> None:
+    """sphinx-sitemap alone lists only the pages a build rewrote; hosting.py adds the rest."""
+    extensions = ["sphinx_sitemap", "hosting"] if fixed else ["sphinx_sitemap"]
+    src, out = _tiny_site(tmp_path, extensions)
+    pages = {f"https://example.org/course/{p}.html" for p in ("index", "a", "b")}
+    assert pages <= _build_sitemap(src, out)
+    (src / "a.rst").write_text("Page a\n======\n\nText, edited.\n", encoding="utf-8")
+    again = _build_sitemap(src, out)
+    if fixed:
+        assert pages <= again, f"after an edit the sitemap lost {sorted(pages - again)}"
+    else:  # the limitation the fix is for: if this starts passing, the fix can go
+        assert not pages <= again
+
+
 # -- the built site ---------------------------------------------------------------------------
 
 
@@ -413,11 +458,19 @@ def _parse(rel: str) -> _Head:
 
 
 def _built_documents() -> list[str]:
-    return [
+    """Every built page made from a source document, except the 404 page."""
+    pages = [
         rel
         for rel in _site_tests._pages("**/*.html")
         if not rel.startswith(SKIP_DIRS) and rel not in NOT_DOCUMENTS
     ]
+    sourceless = [
+        rel
+        for rel in pages
+        if not list((SITE / "_sources").glob(rel.removesuffix(".html") + ".*"))
+    ]
+    assert not sourceless, f"pages without a source, neither documents nor listed: {sourceless}"
+    return pages
 
 
 def _site_url(site: Path) -> str:

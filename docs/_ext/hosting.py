@@ -377,9 +377,31 @@ def _thumbnail_url(app: Any, pagename: str, baseurl: str) -> str | None:
     return f"{baseurl}{app.builder.imagedir}/{name}"
 
 
+def _start_build(app: Any) -> None:
+    app.hosting_written = set()
+
+
+def _complete_sitemap(app: Any, exception: Exception | None) -> None:
+    """List the pages this build did not rewrite in the sitemap too.
+
+    sphinx-sitemap lists the pages written by the current build only, so after an
+    incremental build (a prose edit) the sitemap would hold just the edited pages. Runs
+    before sphinx-sitemap writes the file, and adds the other documents as it would.
+    """
+    if exception is not None or "sphinx_sitemap" not in app.extensions:
+        return
+    if app.builder.format != "html" or not hasattr(app.env.app, "sitemap_links"):
+        return
+    import sphinx_sitemap
+
+    for docname in sorted(app.env.found_docs - app.hosting_written):
+        sphinx_sitemap.add_html_link(app, docname, "page.html", {}, None)
+
+
 def _page_context(
     app: Any, pagename: str, templatename: str, context: dict[str, Any], doctree: Any
 ) -> None:
+    app.hosting_written.add(pagename)
     config = app.config
     root = Path(config.hosting_root)
     examples, gallery = _gallery_dirs(config)
@@ -392,7 +414,7 @@ def _page_context(
     # the preview text: the page's first words, math as text (opengraph's own parser keeps
     # TeX source and a gallery page's download note); also the page's <meta name=description>
     meta = dict(context.get("meta") or {})  # a copy, so the environment keeps its own
-    description = page_description(doctree, config.ogp_description_length)
+    description = page_description(doctree, getattr(config, "ogp_description_length", 200))
     if description and "og:description" not in meta:
         meta["og:description"] = description
         context["metatags"] = context.get("metatags", "") + (
@@ -411,7 +433,10 @@ def _page_context(
 
 def setup(app: Any) -> dict[str, Any]:
     app.add_config_value("hosting_root", "", "html")
+    app.connect("builder-inited", _start_build)
     app.connect("source-read", _note_source_dependency)
+    # before sphinx-sitemap writes sitemap.xml (at the default priority, 500)
+    app.connect("build-finished", _complete_sitemap, priority=400)
     # before sphinxext-opengraph and the theme's source buttons (both at the default 500)
     app.connect("html-page-context", _page_context, priority=400)
     return {"parallel_read_safe": True, "parallel_write_safe": True}
