@@ -330,6 +330,7 @@ def test_page_sources(pagename: str, suffix: str, expected: str | None) -> None:
         (r"\frac{a+b}{2}", "(a+b)/2"),
         (r"\lambda_2(L) \in \mathbb{R}", "λ_2(L) ∈ ℝ"),
         (r"N^{2/3}", "N^(2/3)"),
+        (r"\gamma\bar h_{i,j}", "γh̄_(i,j)"),
     ],
 )
 def test_preview_text_reads_math_as_text(tex: str, text: str) -> None:

@@ -35,6 +35,7 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from docutils import nodes
+from sphinx import addnodes
 
 __all__ = [
     "LOCAL_BASEURL",
@@ -270,7 +271,7 @@ def tex_to_text(tex: str) -> str:
     def accent(m: re.Match[str]) -> str:
         base = m.group(2) if m.group(2) is not None else m.group(3)
         base = tex_to_text(base) if base.startswith("\\") else base
-        return base + _ACCENTS[m.group(1)]
+        return "{" + base + _ACCENTS[m.group(1)] + "}"  # braces end a preceding command
 
     text = re.sub(r"\\(" + "|".join(_ACCENTS) + r")\b" + _ARG, accent, text)
     text = re.sub(
@@ -318,7 +319,8 @@ def page_description(doctree: nodes.Node, length: int = 200) -> str:
     for para in doctree.findall(nodes.paragraph):
         parent, inside = para.parent, False
         while parent is not None:
-            if isinstance(parent, _NOT_PROSE):
+            # an API entry (addnodes.desc) is an Admonition to docutils, but its text is prose
+            if isinstance(parent, _NOT_PROSE) and not isinstance(parent, addnodes.desc):
                 inside = True
                 break
             parent = parent.parent
@@ -375,6 +377,23 @@ def _thumbnail_url(app: Any, pagename: str, baseurl: str) -> str | None:
         target.parent.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(source, target)
     return f"{baseurl}{app.builder.imagedir}/{name}"
+
+
+def _absolute_links_in_404(app: Any, doctree: nodes.document, docname: str) -> None:
+    """The 404 page's own links as absolute paths, like its theme's.
+
+    The page is served at any depth (``/theory/missing/page.html``), so a relative link in
+    its text (``index.html``) would point next to the missing address. sphinx-notfound-page
+    rewrites the theme's links and the page's images with ``notfound_urls_prefix``; this
+    does the same for the references in its body.
+    """
+    if docname != getattr(app.config, "notfound_pagename", None):
+        return
+    prefix = app.config.notfound_urls_prefix or "/"
+    for ref in doctree.findall(nodes.reference):
+        uri = ref.get("refuri", "")
+        if uri and not uri.startswith(("#", "/")) and not urlsplit(uri).scheme:
+            ref["refuri"] = prefix + uri
 
 
 def _start_build(app: Any) -> None:
@@ -435,6 +454,7 @@ def setup(app: Any) -> dict[str, Any]:
     app.add_config_value("hosting_root", "", "html")
     app.connect("builder-inited", _start_build)
     app.connect("source-read", _note_source_dependency)
+    app.connect("doctree-resolved", _absolute_links_in_404)
     # before sphinx-sitemap writes sitemap.xml (at the default priority, 500)
     app.connect("build-finished", _complete_sitemap, priority=400)
     # before sphinxext-opengraph and the theme's source buttons (both at the default 500)
