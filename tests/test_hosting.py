@@ -331,6 +331,7 @@ def test_page_sources(pagename: str, suffix: str, expected: str | None) -> None:
         (r"\lambda_2(L) \in \mathbb{R}", "λ_2(L) ∈ ℝ"),
         (r"N^{2/3}", "N^(2/3)"),
         (r"\gamma\bar h_{i,j}", "γh̄_(i,j)"),
+        (r"\tfrac12\|u\|^2, \ell \le u", "1/2‖u‖^2, ℓ ≤ u"),
     ],
 )
 def test_preview_text_reads_math_as_text(tex: str, text: str) -> None:

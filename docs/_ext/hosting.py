@@ -232,6 +232,8 @@ _SYMBOLS = {
     "chi": "χ",
     "psi": "ψ",
     "omega": "ω",
+    "ell": "ℓ",
+    "upsilon": "υ",
     "Gamma": "Γ",
     "Delta": "Δ",
     "Theta": "Θ",
@@ -259,8 +261,8 @@ def tex_to_text(tex: str) -> str:
         return arg if re.fullmatch(r"\w+|\\[A-Za-z]+", arg) else f"({arg})"
 
     text = re.sub(
-        r"\\frac\s*\{([^{}]*)\}\s*\{([^{}]*)\}",
-        lambda m: f"{group(m.group(1))}/{group(m.group(2))}",
+        r"\\[td]?frac\s*(?:\{([^{}]*)\}|(\w))\s*(?:\{([^{}]*)\}|(\w))",
+        lambda m: f"{group(m.group(1) or m.group(2))}/{group(m.group(3) or m.group(4))}",
         text,
     )
     text = re.sub(r"\\sqrt\s*\{([^{}]*)\}", r"√(\1)", text)
