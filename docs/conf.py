@@ -369,7 +369,8 @@ if git_dates_available(ROOT):
 
 # Source links: the repository, and each page's own file in it ("Show source", "Suggest
 # edit"): a gallery page's script, an API page's module (hosting.py), not a generated .rst.
-# They are links, nothing is requested from the repository's host.
+# They are links, nothing is requested from the repository's host: this turns on the
+# repository and edit buttons that html_theme_options above leaves off.
 html_theme_options.update(
     {
         "repository_url": _site.repository_url,
