@@ -302,6 +302,7 @@ def test_hosting_rejects_a_relative_base_url(bad: str) -> None:
         ("auto_examples/index", ".rst", "gallery/README.rst"),
         ("api/generated/cbfdocs.qp.project", ".rst", "cbfdocs/qp.py"),
         ("api/generated/cbfdocs.qp", ".rst", "cbfdocs/qp.py"),
+        ("api/generated/cbfdocs.viz.animate", ".rst", "cbfdocs/viz/animation.py"),  # re-export
         ("theory/no_such_page", ".md", None),
         ("auto_examples/plot_no_such_demo", ".rst", None),
     ],

@@ -22,6 +22,8 @@ date, and gives each demo page its gallery thumbnail as the link-preview image.
 from __future__ import annotations
 
 import html
+import importlib
+import inspect
 import os
 import re
 import shutil
@@ -139,6 +141,20 @@ def _gallery_dirs(config: Any) -> tuple[str, str]:
     return str(examples), str(gallery)
 
 
+def _defining_file(module: str, attrs: list[str]) -> Path | None:
+    """The file that defines ``module.attr1.attr2`` (a re-export's own module), if any."""
+    if not attrs:
+        return None
+    try:
+        obj: Any = importlib.import_module(module)
+        for attr in attrs:
+            obj = getattr(obj, attr)
+        found = inspect.getsourcefile(inspect.unwrap(obj))
+    except Exception:  # not importable, a constant, a builtin: the module's file stands
+        return None
+    return Path(found).resolve() if found else None
+
+
 def source_path(
     pagename: str, suffix: str, *, srcdir: Path, root: Path, examples: str, gallery: str
 ) -> str | None:
@@ -164,7 +180,8 @@ def source_path(
             except (ImportError, ValueError):
                 spec = None
             if spec is not None and spec.origin and spec.origin.endswith(".py"):
-                candidates.append(Path(spec.origin).resolve())
+                defined = _defining_file(".".join(dotted[:n]), dotted[n:])
+                candidates += [p for p in (defined, Path(spec.origin).resolve()) if p]
                 break
     else:
         candidates.append((srcdir / f"{pagename}{suffix}").resolve())
