@@ -411,7 +411,6 @@ class AdaptiveDNNScenario(ObstacleCourse):
         """Control step (s)."""
         return self.config.dt
 
-
     def reset(self) -> None:
         """Back to the start with a fresh network (He initialisation from ``seed``)."""
         cfg = self.config
@@ -1104,20 +1103,9 @@ class AdaptiveDNNScenario(ObstacleCourse):
     # --------------------------------------------------------------------------- metrics
 
     def animation(self, traj: Trajectory, **options: Any) -> Any:
-        """The run with the true and learned drift and the feedback losses drawn, as on the
-        page (used by ``cbfdocs run adaptive-dnn --save``).
+        """The run with the true and learned drift and the feedback losses (as on the page).
 
-        Parameters
-        ----------
-        traj : Trajectory
-            A run of this scenario.
-        **options
-            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
-
-        Returns
-        -------
-        matplotlib.animation.FuncAnimation
-            The animation.
+        See :meth:`~cbfdocs.scenarios.base.ObstacleCourse.animation`.
         """
         from ..viz.drift import animate_adaptive
 

@@ -724,20 +724,9 @@ class HerdingScenario(AgentGroup):
         return float(np.sqrt(self.config.repulsion / self.config.model.speed))
 
     def animation(self, traj: Trajectory, **options: Any) -> Any:
-        """The run with the sheep apart from the dogs and each dog's reach, as on the page
-        (used by ``cbfdocs run herding --save``).
+        """The run with the sheep apart from the dogs and each dog's reach (as on the page).
 
-        Parameters
-        ----------
-        traj : Trajectory
-            A run of this scenario.
-        **options
-            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
-
-        Returns
-        -------
-        matplotlib.animation.FuncAnimation
-            The animation.
+        See :meth:`~cbfdocs.scenarios.base.ObstacleCourse.animation`.
         """
         from ..viz.herd import animate_herding
 

@@ -554,20 +554,9 @@ class OrCorridor(ObstacleCourse):
         return cfg.filter in ("mcbf", "scalar-max") and a <= 1.0 and not narrow
 
     def animation(self, traj: Trajectory, **options: Any) -> Any:
-        """The run with the wall, its gates and the holding branch drawn, as on the page
-        (used by ``cbfdocs run or-corridor --save``).
+        """The run with the wall, its gates and the holding branch (as on the page).
 
-        Parameters
-        ----------
-        traj : Trajectory
-            A run of this scenario.
-        **options
-            Passed to :func:`cbfdocs.viz.animate` (``title``, ``max_frames``, ...).
-
-        Returns
-        -------
-        matplotlib.animation.FuncAnimation
-            The animation.
+        See :meth:`~cbfdocs.scenarios.base.ObstacleCourse.animation`.
         """
         from ..viz.corridor import animate_corridor
 

@@ -271,7 +271,6 @@ class RiseObserverScenario(ObstacleCourse):
         """Control step (s)."""
         return self.config.dt
 
-
     def reset(self) -> None:
         """Back to the start: goal, obstacles, disturbances and a fresh observer."""
         cfg = self.config
