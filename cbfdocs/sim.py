@@ -284,7 +284,7 @@ class ProgressLine:
     every : float, optional
         Seconds between lines.
     clock : callable, optional
-        Seconds, monotonic (default :func:`time.monotonic`; tests pass their own).
+        Seconds, monotonic (default ``time.monotonic``; tests pass their own).
     write : callable, optional
         Where a line goes (default: standard error).
 

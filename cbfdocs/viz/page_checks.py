@@ -62,7 +62,7 @@ class PageFacts:
     windows: int = 0
     explorers: int = 0
     small_legends: list[str] = field(default_factory=list)
-    _seen: dict[str, set[int]] = field(default_factory=dict, repr=False)
+    _seen: dict[str, set[int]] = field(default_factory=dict, init=False, repr=False)
 
     def observe(self, namespace: dict[str, Any], figures: list[Any]) -> None:
         """Add what the namespace holds and the figures open now show.
