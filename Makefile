@@ -37,8 +37,9 @@ html: $(STAMP)
 html-noplot: $(STAMP)
 	$(SPHINX) -b html -D plot_gallery=0 $(SPHINXOPTS) docs $(BUILD)/html
 
+# A static server that answers byte ranges (videos can be scrubbed), unlike `-m http.server`.
 serve: $(STAMP)
-	$(PY) -m http.server 8000 --bind 127.0.0.1 --directory $(BUILD)/html
+	$(PY) docs/_ext/serve_site.py --bind 127.0.0.1 --port 8000 $(BUILD)/html
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check cbfdocs tests gallery benchmarks docs/conf.py docs/_ext

@@ -13,10 +13,9 @@ browser.
 
 from __future__ import annotations
 
-import functools
 import html
-import http.server
 import os
+import sys
 import threading
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -25,6 +24,9 @@ from typing import Any
 from urllib.parse import unquote, urlsplit
 
 import pytest
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "_ext"))
+from serve_site import make_server, parse_range  # noqa: E402
 
 pytestmark = pytest.mark.site
 
@@ -98,55 +100,6 @@ REQUEST_PAGES = _request_pages()
 # -- fixtures ---------------------------------------------------------------------------------
 
 
-class _QuietHandler(http.server.SimpleHTTPRequestHandler):
-    """Static files, with byte ranges (as any real web host serves them) and no log noise."""
-
-    def log_message(self, format: str, *args: Any) -> None:
-        pass
-
-    def send_head(self) -> Any:
-        rng = self.headers.get("Range", "")
-        path = Path(self.translate_path(self.path))
-        if not rng.startswith("bytes=") or not path.is_file():
-            return super().send_head()
-        size = path.stat().st_size
-        first, _, last = rng[len("bytes=") :].split(",")[0].partition("-")
-        try:
-            if first:
-                start, end = int(first), int(last) if last else size - 1
-            else:  # suffix range: the last N bytes
-                start, end = max(size - int(last), 0), size - 1
-        except ValueError:
-            return super().send_head()
-        end = min(end, size - 1)
-        if start > end:
-            self.send_error(416, "Requested range not satisfiable")
-            return None
-        f = path.open("rb")
-        f.seek(start)
-        self.send_response(206)
-        self.send_header("Content-Type", self.guess_type(str(path)))
-        self.send_header("Content-Range", f"bytes {start}-{end}/{size}")
-        self.send_header("Content-Length", str(end - start + 1))
-        self.send_header("Accept-Ranges", "bytes")
-        self.end_headers()
-        self._range_left = end - start + 1
-        return f
-
-    def copyfile(self, source: Any, outputfile: Any) -> None:
-        left = getattr(self, "_range_left", None)
-        if left is None:
-            super().copyfile(source, outputfile)
-            return
-        while left > 0:
-            chunk = source.read(min(64 * 1024, left))
-            if not chunk:
-                break
-            outputfile.write(chunk)
-            left -= len(chunk)
-        self._range_left = None
-
-
 @pytest.fixture(scope="module")
 def site() -> Path:
     if not (SITE / "index.html").is_file():
@@ -156,9 +109,7 @@ def site() -> Path:
 
 @pytest.fixture(scope="module")
 def base_url(site: Path) -> Iterator[str]:
-    handler = functools.partial(_QuietHandler, directory=str(site))
-    server = http.server.ThreadingHTTPServer((HOST, 0), handler)
-    server.daemon_threads = True
+    server = make_server(site, HOST, 0, quiet=True)  # the server of `make serve`
     thread = threading.Thread(target=server.serve_forever, daemon=True)
     thread.start()
     try:

@@ -303,11 +303,31 @@ def _panel(
     return fig
 
 
+#: Buttons of a choice wrap onto a second line when the page is narrower than the group
+#: (a phone), instead of running out of the explorer's box.
+BUTTONS_CSS = """
+:host { max-width: 100%; }
+.bk-btn-group { flex-wrap: wrap; row-gap: 4px; }
+.bk-btn-group > .bk-btn { flex: 1 0 auto; white-space: nowrap; }
+"""
+#: A control group is never narrower than this (px), nor wider than a phone's column.
+CONTROL_MIN_WIDTH, CONTROL_MAX_MIN_WIDTH = 160, 330
+
+
+def _natural_width(labels: list[str]) -> int:
+    """About how wide a row of buttons with these labels is (px, 13 px font)."""
+    return sum(7 * len(label) + 26 for label in labels)
+
+
 def _parameter_widget(index: int, param: Any, callback: Any) -> Any:
     from bokeh.layouts import column
-    from bokeh.models import CustomJSTickFormatter, Div, RadioButtonGroup, Slider
+    from bokeh.models import CustomJSTickFormatter, Div, InlineStyleSheet, RadioButtonGroup, Slider
 
     labels = [o.label for o in param.options]
+    # Controls sit side by side while they fit and wrap onto the next line when they do not:
+    # each one asks for the width of its content (capped to a phone's column), so the row
+    # wraps before two of them overlap.
+    min_width = min(max(CONTROL_MIN_WIDTH, _natural_width(labels)), CONTROL_MAX_MIN_WIDTH)
     if param.kind == "slider":
         widget = Slider(
             start=0,
@@ -320,15 +340,23 @@ def _parameter_widget(index: int, param: Any, callback: Any) -> Any:
             ),
             name=f"param-{param.name}",
             sizing_mode="stretch_width",
-            min_width=160,
+            min_width=CONTROL_MIN_WIDTH,
             disabled=len(labels) == 1,
         )
         widget.js_on_change("value", callback)
         return widget
     if param.kind == "choice":
-        buttons = RadioButtonGroup(labels=labels, active=param.default, name=f"param-{param.name}")
+        buttons = RadioButtonGroup(
+            labels=labels,
+            active=param.default,
+            name=f"param-{param.name}",
+            sizing_mode="stretch_width",
+            stylesheets=[InlineStyleSheet(css=BUTTONS_CSS)],
+        )
         buttons.js_on_change("active", callback)
-        return column(Div(text=param.label), buttons, sizing_mode="stretch_width")
+        return column(
+            Div(text=param.label), buttons, sizing_mode="stretch_width", min_width=min_width
+        )
     note = Div(
         text=f"goal: click the scene near a circle ({len(labels)} goals)",
         name=f"param-{param.name}",
