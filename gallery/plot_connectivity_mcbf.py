@@ -4,13 +4,18 @@ Multi-agent connectivity: a matrix CBF against the scalar λ₂ CBF
 
 .. cbfdocs-explorer:: connectivity
 
-**Try it.** Press *play*, or drag the time slider. The buttons switch between runs
-computed when this page was built: the filter (the exact matrix CBF, the scalar
-:math:`\\lambda_2` CBF, or CBF Lab's one-step eigen-gradient correction) and the gain
-:math:`c_\\alpha`. The plots under the scene are :math:`\\lambda_2` and
-:math:`\\lambda_3` of the graph Laplacian against the margin :math:`\\varepsilon`,
-the smallest distance between two agents against :math:`2r`, and how much the input
-jumps from one step to the next.
+**Try it.** Press *play*, or drag the time slider: the leader (dark rim) pulls away
+and the filter makes the others follow so that the blue edges (wider for a larger
+weight) never leave the team disconnected; the dotted circle is the leader's range
+:math:`R`. The buttons switch between runs computed when this page was built: the
+filter (the exact matrix CBF, the scalar :math:`\\lambda_2` CBF, or CBF Lab's one-step
+eigen-gradient correction), the gain :math:`c_\\alpha` and the margin :math:`\\delta`
+of the matrix inequality. With the authors' :math:`\\delta = 0` the sampled run dips
+about :math:`10^{-4}` below :math:`\\varepsilon` (a red stretch, explained under "The
+three filters on the same run" below); :math:`\\delta = 0.01` removes it. The plots
+under the scene are :math:`\\lambda_2` and :math:`\\lambda_3` of the graph Laplacian
+against the margin :math:`\\varepsilon`, the smallest distance between two agents
+against :math:`2r`, and how much the input jumps from one step to the next.
 
 Five single integrators :math:`\\dot x_i = u_i` share a communication graph: agents
 closer than :math:`R` are linked by an edge of weight :math:`a_{ij} = \\exp((1 -
@@ -52,7 +57,8 @@ from cbfdocs.scenarios.connectivity import (
     multiplicity_instants,
 )
 from cbfdocs.sim import simulate
-from cbfdocs.viz.explorer import Explorer, config_choice, numeric
+from cbfdocs.viz.explorer import Explorer, choice, config_choice, numeric
+from cbfdocs.viz.network import explorer_network
 from cbfdocs.viz.style import COMPARISON_COLORS
 
 FILTERS = ("mcbf", "scalar-lambda2", "seed-eigenstep")
@@ -63,12 +69,23 @@ COLORS = dict(zip(FILTERS, COMPARISON_COLORS[:3], strict=True))
 explorer = Explorer.from_grid(
     "connectivity",
     [
-        config_choice(ConnectivityConfig, "filter", label="filter", default="mcbf"),
-        numeric("c_alpha", [3.0, 10.0], label="c_α (1/s)", default=3.0),
+        config_choice(
+            ConnectivityConfig, "filter", label="filter", default="mcbf", labels=NAMES
+        ),
+        numeric("c_alpha", [3.0, 10.0], label="gain c_α (1/s)", default=3.0),
+        choice(
+            "margin",
+            {
+                "δ = 0.01": {"delta": 0.01},
+                "δ = 0, the authors' (a 10⁻⁴ dip)": {"delta": 0.0},
+            },
+            label="LMI margin δ",
+        ),
     ],
     base=ONG2025_PRESET,
     steps=1000,
-    title="Connectivity: filter and c_α (the authors' example)",
+    overlay=explorer_network,
+    title="Connectivity: the leader pulls, the filter keeps the team connected",
 )
 explorer.publish()
 
@@ -83,7 +100,11 @@ explorer.publish()
 # :math:`\lambda_2` slip about :math:`10^{-4}` below :math:`\varepsilon` (explained
 # below). The runs below are the explorer's, at :math:`c_\alpha = 3`, the authors' gain.
 
-runs = {name: explorer.runs[(FILTERS.index(name), 0)].trajectory for name in FILTERS}
+AUTHORS_MARGIN = 1  # the explorer's runs with the authors' delta = 0
+runs = {
+    name: explorer.runs[(FILTERS.index(name), 0, AUTHORS_MARGIN)].trajectory
+    for name in FILTERS
+}
 scenario = ConnectivityScenario(ConnectivityConfig(**ONG2025_PRESET))
 anim = scenario.animation(
     runs["mcbf"], max_frames=100, title="Matrix CBF: the leader pulls, the team follows"
@@ -329,7 +350,7 @@ fig = window.freeze()
 
 # sphinx_gallery_start_ignore
 # The prose above states these; the page fails to build if they stop being true.
-assert len(explorer.runs) == 6
+assert len(explorer.runs) == 12
 mc, sc, es = (metrics[name] for name in FILTERS)
 assert mc["infeasible_steps"] == 0 and mc["collision_violations"] == 0
 assert 0.0998 < mc["min_lambda2"] < 0.1 and mc["min_distance"] >= 0.5

@@ -31,7 +31,7 @@ the same loop as ``cbfdocs run herding --json``.
 # %%
 # How the explorer is made
 # ------------------------
-# Two, three or five sheep, one or two dogs and two speed boxes: twelve runs of 15 s.
+# Two to five sheep, one or two dogs and two speed boxes: sixteen runs of 15 s.
 
 import matplotlib.pyplot as plt
 import numpy as np
@@ -44,16 +44,19 @@ from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
 from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, numeric
+from cbfdocs.viz.herding import explorer_herd
+from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
 
 explorer = Explorer.from_grid(
     "herding",
     [
         numeric("n_dogs", [1, 2], label="dogs", default=2),
-        numeric("n_sheep", [2, 3, 5], label="sheep", default=3),
-        numeric("u_max", [0.5, 1.0], label="u_max (m/s)", default=1.0),
+        numeric("n_sheep", [2, 3, 4, 5], label="sheep", default=4),
+        numeric("u_max", [0.5, 1.0], label="speed box u_max (m/s)", default=1.0),
     ],
     steps=300,
+    overlay=explorer_herd,
     title="Herding: dogs, sheep and the dogs' speed box",
 )
 explorer.publish()
@@ -135,14 +138,18 @@ anim = animate(
     title="Protect: 2 dogs, 4 sheep",
     overlay=herd_overlay(run, config.n_dogs, reach),
 )
-for key in (
-    "breaches",
-    "min_zone_distance",
-    "infeasible_steps",
-    "min_herder_distance",
-    "min_dog_distance",
-):
-    print(f"{key:20s} {metrics[key]}")
+print(
+    metrics_table(
+        metrics,
+        (
+            "breaches",
+            "min_zone_distance",
+            "infeasible_steps",
+            "min_herder_distance",
+            "min_dog_distance",
+        ),
+    )
+)
 
 # %%
 # Over time
@@ -314,7 +321,7 @@ assert lost_metrics["infeasible_steps"] > 0 and lost_metrics["breaches"] > 0
 assert first_infeasible <= first_breach
 assert error[-1] < 0.05 and np.all(error[drive_run.t >= below] < 0.05)
 assert drive_metrics["min_herder_distance"] >= config.d_min
-assert len(explorer.runs) == 12
+assert len(explorer.runs) == 16
 # sphinx_gallery_end_ignore
 
 plt.show()

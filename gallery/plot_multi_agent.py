@@ -55,6 +55,7 @@ from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
 from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, choice
+from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
 
 BLUE, BROWN, BLACK, OLIVE = COMPARISON_COLORS[:4]
@@ -96,14 +97,18 @@ swap = MultiAgentScenario(MultiAgentConfig())
 run = simulate(swap, steps=600)
 metrics = swap.metrics(run)
 anim = animate(run, max_frames=90, title="Circle swap, 10 agents, decentralised filter")
-for key in (
-    "min_distance",
-    "violations",
-    "infeasible_steps",
-    "all_reached",
-    "time_to_all_goals",
-):
-    print(f"{key:20s} {metrics[key]}")
+print(
+    metrics_table(
+        metrics,
+        (
+            "min_distance",
+            "violations",
+            "infeasible_steps",
+            "all_reached",
+            "time_to_all_goals",
+        ),
+    )
+)
 
 # %%
 # Shepherding

@@ -25,15 +25,18 @@ as ``cbfdocs run or-corridor --json`` does.
 **Try it.** Press *play*, or drag the time slider. The buttons switch between runs
 computed when this page was built: four filters (the exact matrix CBF, one CBF row on
 :math:`\\max_i h_i`, a smooth soft-max under-approximation, and the one-step
-eigen-gradient correction) on three layouts (the default plan through the nearest gate,
-a straight nominal input that runs into the wall level with a solid part, and the middle
-gate blocked). The gray blocks are the wall's keep-out band, the gold ones its gates.
-The robot is green while the filter is inactive, orange while it modifies the nominal
-input (gray arrow) into the filtered one (orange arrow), purple for an infeasible
-problem and red for a violated constraint. The readouts are those of the desktop window
-at the cursor; under them, :math:`\\lambda_{\\max}(H)` (the OR's value: safe while it is
-non-negative), the jump of the input between steps (watch the scalar filter at the
-instants its largest component changes) and the modification.
+eigen-gradient correction) on four layouts (the default plan through the nearest gate, a
+straight nominal input that runs into the wall level with a solid part, the middle gate
+blocked, and a robot that breaks two rows at once). In the first three layouts at most
+one row is violated at a time and the eigen-step takes the exact filter's steps; in the
+fourth it repairs one row and enters the keep-out band. The gray blocks are the wall's
+keep-out band, the gold ones its gates. The robot is green while the filter is inactive,
+orange while it modifies the nominal input (gray arrow) into the filtered one (orange
+arrow), purple for an infeasible problem and red for a violated constraint. The readouts
+are those of the desktop window at the cursor; under them, :math:`\\lambda_{\\max}(H)`
+(the OR's value: safe while it is non-negative), the jump of the input between steps
+(watch the scalar filter at the instants its largest component changes) and the
+modification.
 """
 
 # %%
@@ -72,11 +75,22 @@ from cbfdocs.viz.corridor import (
 )
 from cbfdocs.viz.explorer import Explorer, choice
 from cbfdocs.viz.panels import plot_modification, plot_status_band, stacked_panels
+from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS, SCENE_STYLE
 
 SLIDE = {"start": (-3.0, 0.9), "goal": (3.0, 0.0), "nominal": "straight"}
 BLOCKED = {"gates": ((-1.7, 0.9), (1.7, 0.9))}
+# Where the eigen-step and the exact filter part ways ("Where the eigen-step fails"):
+# in the other layouts at most one row is violated at a time, and both take the same
+# steps.
+TWO_ROWS = {
+    "start": (-0.9, 0.0),
+    "goal": (1.5, 4.3),
+    "gates": ((0.0, 0.7),),
+    "nominal": "straight",
+    "c_perp": 0.05,
+}
 explorer = Explorer.from_grid(
     "or-corridor",
     [
@@ -95,6 +109,7 @@ explorer = Explorer.from_grid(
                 "gate plan": {},
                 "straight into the wall": SLIDE,
                 "middle gate blocked": BLOCKED,
+                "two rows at once": TWO_ROWS,
             },
         ),
     ],
@@ -145,14 +160,18 @@ draw_run(
     legend=True,
 )
 fig.subplots_adjust(left=0.08, right=0.62)
-for key in (
-    "min_lambda_max",
-    "violations",
-    "gate_used",
-    "reached_goal",
-    "time_to_goal",
-):
-    print(f"{key:26s} {metrics[key]}")
+print(
+    metrics_table(
+        metrics,
+        (
+            "min_lambda_max",
+            "violations",
+            "gate_used",
+            "reached_goal",
+            "time_to_goal",
+        ),
+    )
+)
 print(f"{'multiplicity_instants':26s} {np.round(metrics['multiplicity_instants'], 3)}")
 
 # sphinx_gallery_thumbnail_number = 2
@@ -497,7 +516,7 @@ assert metrics["violations"] == 0 and metrics["min_lambda_max"] >= 0
 assert reports["mcbf"]["violations"] == 0 and reports["mcbf"]["lmi_violations"] == 0
 assert np.abs(sdp_run.u - run.u).max() < 1e-5
 assert sweep["mcbf"][-1] < sweep["mcbf"][0] / 4  # continuous: shrinks with dt
-assert len(explorer.runs) == 12
+assert len(explorer.runs) == 16
 # sphinx_gallery_end_ignore
 
 plt.show()

@@ -26,7 +26,7 @@ from urllib.parse import unquote, urlsplit
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "docs" / "_ext"))
-from serve_site import make_server, parse_range  # noqa: E402
+from serve_site import make_server
 
 pytestmark = pytest.mark.site
 

@@ -211,7 +211,9 @@
       const f = this.frame, n = this.run.robots, m = this.models;
       const style = this.data.style;
       const scale = style.arrow_scale;
-      const robots = {x: [], y: [], color: []};
+      const robots = {x: [], y: [], color: [], r: [], rim: [], rim_width: []};
+      const marks = this.run.marks;
+      const marked = new Set(marks ? marks.indices : []);
       const trail = {xs: [], ys: []};
       const nominal = {x0: [], y0: [], x1: [], y1: []};
       const filtered = {x0: [], y0: [], x1: [], y1: []};
@@ -222,6 +224,10 @@
         robots.x.push(px);
         robots.y.push(py);
         robots.color.push(style.status[this.status[f * n + i]].color);
+        const mark = marked.has(i), other = marks && !mark;
+        robots.r.push(style.robot_radius * (other ? marks.others_scale : 1));
+        robots.rim.push(mark ? "#111111" : other ? "#666666" : "#000000");
+        robots.rim_width.push(mark ? 3.5 : other ? 1 : 1.5);
         const xs = [], ys = [];
         for (let g = 0; g <= f; g++) {
           xs.push(this.pos[2 * (g * n + i)]);
@@ -239,6 +245,7 @@
         ? {x: robots.x, y: robots.y, r: robots.x.map(() => radius)}
         : {x: [], y: [], r: []};
       get(m, "trail").data = trail;
+      this.renderGraph(f);
       get(m, "nominal").data = nominal;
       get(m, "filtered").data = filtered;
       get(m, "velocity").data = velocity;
@@ -251,6 +258,33 @@
       get(m, "readout").text =
         '<table class="cbfdocs-readouts"><tbody>' + rows.join("") + "</tbody></table>";
       this.renders += 1;
+    }
+
+    renderGraph(f) {
+      const graph = this.run.graph, n = this.run.robots;
+      const edges = {xs: [], ys: [], width: [], alpha: []};
+      const disc = {x: [], y: [], r: []};
+      if (graph) {
+        const w = dequantise(graph.w), k = graph.pairs.length;
+        for (let e = 0; e < k; e++) {
+          const share = w[f * k + e];
+          if (!(share > 0)) continue;
+          const [a, b] = graph.pairs[e];
+          const ja = 2 * (f * n + a), jb = 2 * (f * n + b);
+          edges.xs.push([this.pos[ja], this.pos[jb]]);
+          edges.ys.push([this.pos[ja + 1], this.pos[jb + 1]]);
+          edges.width.push(0.5 + 3 * share);
+          edges.alpha.push(0.25 + 0.75 * share);
+        }
+        if (graph.centre !== null && graph.radius) {
+          const j = 2 * (f * n + graph.centre);
+          disc.x.push(this.pos[j]);
+          disc.y.push(this.pos[j + 1]);
+          disc.r.push(dequantise(graph.radius)[f]);
+        }
+      }
+      get(this.models, "edges").data = edges;
+      get(this.models, "range").data = disc;
     }
 
     renderGoal(f) {

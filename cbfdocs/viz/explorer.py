@@ -45,8 +45,10 @@ from .encoding import encode_texts, pack_uint8, quantise
 from .style import SCENE_STYLE
 
 __all__ = [
+    "AgentMarks",
     "ArrowLayer",
     "Explorer",
+    "GraphLayer",
     "Line",
     "Option",
     "Panel",
@@ -203,7 +205,12 @@ def choice(
 
 
 def config_choice(
-    config_cls: type, key: str, *, label: str | None = None, default: str | None = None
+    config_cls: type,
+    key: str,
+    *,
+    label: str | None = None,
+    default: str | None = None,
+    labels: Mapping[str, str] | None = None,
 ) -> Parameter:
     """Buttons over every valid word of a ``choice`` field of a configuration.
 
@@ -220,6 +227,9 @@ def config_choice(
         Title of the buttons (default: ``key``).
     default : str, optional
         Word shown first (default: the field's default).
+    labels : dict of str to str, optional
+        Button text of each word, in words a reader knows (``{"mcbf": "matrix CBF"}``); a
+        word without one shows as itself.
 
     Returns
     -------
@@ -231,7 +241,13 @@ def config_choice(
         raise ValueError(f"{config_cls.__name__} has no choice field {key!r}")
     words = tuple(found[key].metadata["choices"])
     first = str(found[key].default) if default is None else default
-    return choice(key, {w: {key: w} for w in words}, label=label, default=first)
+    names = dict(labels or {})
+    if first not in words:
+        raise ValueError(f"default={first!r} is not one of the values {list(words)!r}")
+    shown = {names.get(w, w): {key: w} for w in words}
+    if len(shown) != len(words):
+        raise ValueError(f"labels {names!r} give two words of {key!r} the same button")
+    return choice(key, shown, label=label, default=names.get(first, first))
 
 
 def goal_picker(
@@ -343,8 +359,62 @@ class RegionLayer:
     rects: np.ndarray
 
 
-#: Builds a demo's extra arrows and regions from its scenario (after the run) and trajectory.
-Overlay = Callable[[Any, Trajectory], Sequence["ArrowLayer | RegionLayer"]]
+@dataclass(frozen=True)
+class GraphLayer:
+    """Weighted edges between agents, and the range disc of one agent (demo 7's network).
+
+    Attributes
+    ----------
+    pairs : numpy.ndarray, shape (k, 2)
+        Agent indices of every possible edge.
+    weights : numpy.ndarray, shape (rows, k)
+        Each edge's weight per trajectory row as a share of the largest weight, in
+        ``[0, 1]``; 0 where there is no edge. Wider and darker lines for larger shares.
+    color : str
+        Colour of the edges and the disc.
+    centre : int or None
+        Agent at the centre of the range disc (None: no disc).
+    radius : numpy.ndarray, shape (rows,), or None
+        Radius of the disc per row (m).
+    label, disc_label : str
+        Legend entries of the edges and the disc.
+    """
+
+    pairs: np.ndarray
+    weights: np.ndarray
+    color: str
+    centre: int | None = None
+    radius: np.ndarray | None = None
+    label: str = "edge (wider: larger weight)"
+    disc_label: str = "range"
+
+
+@dataclass(frozen=True)
+class AgentMarks:
+    """Agents drawn apart from the rest: a dark rim (demo 7's leader, demo 8's dogs).
+
+    Attributes
+    ----------
+    indices : tuple of int
+        The marked agents.
+    label : str
+        Their legend entry, e.g. ``"dog (dark rim)"``.
+    others : str
+        Legend entry of the other agents (empty: none).
+    others_scale : float
+        Size of the other agents relative to the marked ones (demo 8's sheep are smaller).
+    """
+
+    indices: tuple[int, ...]
+    label: str
+    others: str = ""
+    others_scale: float = 1.0
+
+
+#: Builds a demo's extra layers from its scenario (after the run) and trajectory.
+Overlay = Callable[
+    [Any, Trajectory], Sequence["ArrowLayer | RegionLayer | GraphLayer | AgentMarks"]
+]
 
 
 @dataclass(frozen=True)
@@ -363,6 +433,10 @@ class RecordedRun:
         Distance that counts as reaching the goal (m), for trimming the idle tail.
     regions : list of RegionLayer
         Rectangles under the robots.
+    graph : GraphLayer or None
+        Edges between the agents.
+    marks : AgentMarks or None
+        Agents drawn apart from the rest.
     """
 
     trajectory: Trajectory
@@ -370,6 +444,8 @@ class RecordedRun:
     overlays: list[ArrowLayer] = field(default_factory=list)
     goal_tol: float = 0.05
     regions: list[RegionLayer] = field(default_factory=list)
+    graph: GraphLayer | None = None
+    marks: AgentMarks | None = None
 
 
 #: Runs a scenario for a number of steps, e.g. :func:`cbfdocs.sim.simulate`.
@@ -404,11 +480,13 @@ def record(
     extra = list(overlay(scenario, traj)) if overlay is not None else []
     arrows = [layer for layer in extra if isinstance(layer, ArrowLayer)]
     regions = [layer for layer in extra if isinstance(layer, RegionLayer)]
+    graph = next((layer for layer in extra if isinstance(layer, GraphLayer)), None)
+    marks = next((layer for layer in extra if isinstance(layer, AgentMarks)), None)
     if "regions" in traj.extras and not any(r.name == "pen" for r in regions):
         pen = np.asarray(traj.extras["regions"][0], dtype=float).reshape(-1, 4)
         regions.append(RegionLayer("pen", pen))
     tol = float(getattr(getattr(scenario, "config", None), "goal_tol", 0.05))
-    return RecordedRun(traj, recorder.readouts, arrows, tol, regions)
+    return RecordedRun(traj, recorder.readouts, arrows, tol, regions, graph, marks)
 
 
 def active_rows(traj: Trajectory, goal_tol: float = 0.05, linger: float = 0.5) -> int:
@@ -601,6 +679,19 @@ def _encode_run(
     payload["regions"] = [
         {"layer": layer.name, "rects": np.round(layer.rects, 4).tolist()} for layer in run.regions
     ]
+    if run.graph is not None:
+        graph = run.graph
+        payload["graph"] = {
+            "pairs": np.asarray(graph.pairs, dtype=int).tolist(),
+            "w": quantise(np.clip(np.asarray(graph.weights, dtype=float)[rows], 0.0, 1.0)),
+            "centre": graph.centre,
+            "radius": None if graph.radius is None else quantise(np.asarray(graph.radius)[rows]),
+        }
+    if run.marks is not None:
+        payload["marks"] = {
+            "indices": [int(i) for i in run.marks.indices],
+            "others_scale": float(run.marks.others_scale),
+        }
     return _Encoded(payload, float(traj.t[rows[-1]]))
 
 
@@ -843,6 +934,16 @@ class Explorer:
     def has_agent_discs(self) -> bool:
         """Whether the runs draw each agent's safety disc (multi-agent demos)."""
         return any("agent_radius" in run.trajectory.extras for run in self.runs.values())
+
+    @property
+    def graph(self) -> GraphLayer | None:
+        """The edge layer of the runs (the first run's), if they have one."""
+        return next((r.graph for r in self.runs.values() if r.graph is not None), None)
+
+    @property
+    def marks(self) -> AgentMarks | None:
+        """The marked agents of the runs (the first run's), if any."""
+        return next((r.marks for r in self.runs.values() if r.marks is not None), None)
 
     @property
     def region_layers(self) -> list[str]:

@@ -20,6 +20,8 @@ __all__ = ["SPEEDS", "build_document", "legend_html"]
 #: Playback speeds offered (simulated seconds per second).
 SPEEDS = ("0.25×", "0.5×", "1×", "2×", "4×")
 SCENE_WIDTH = 720
+#: Rim of marked agents (demo 7's leader, demo 8's dogs).
+MARK_RIM = "#111111"
 PANEL_HEIGHT = 150
 FONT = "10pt"
 _ARROW_LAYERS = ("nominal", "filtered", "velocity")
@@ -162,6 +164,28 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
         line_color=style["trail"].color,
         line_width=style["trail"].width,
     )
+    graph = explorer.graph
+    models["edges"] = _empty("xs", "ys", "width", "alpha")
+    models["range"] = _empty("x", "y", "r")
+    edge_color = graph.color if graph is not None else style["trail"].color
+    fig.multi_line(
+        "xs",
+        "ys",
+        source=models["edges"],
+        line_color=edge_color,
+        line_width="width",
+        line_alpha="alpha",
+    )
+    fig.circle(
+        "x",
+        "y",
+        radius="r",
+        source=models["range"],
+        fill_color=None,
+        line_color=edge_color,
+        line_dash="dotted",
+        line_width=1.5,
+    )
     models["goal"] = _empty("x", "y")
     fig.scatter("x", "y", source=models["goal"], marker="star", size=18, color=style["goal"].color)
     for layer in _ARROW_LAYERS:
@@ -178,15 +202,17 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
         line_dash="dashed",
         line_width=style["margin"].width,
     )
-    models["robots"] = _empty("x", "y", "color")
+    # Each robot's size and rim come with its data: marked agents (a leader, the dogs) get a
+    # dark rim, the others may be smaller (the sheep).
+    models["robots"] = _empty("x", "y", "color", "r", "rim", "rim_width")
     fig.circle(
         "x",
         "y",
-        radius=style.robot_radius,
+        radius="r",
         source=models["robots"],
         fill_color="color",
-        line_color=style["robot"].edge,
-        line_width=1.5,
+        line_color="rim",
+        line_width="rim_width",
     )
     models["estimate"] = _empty("x0", "y0", "x1", "y1")
     _arrow(fig, "estimate", models["estimate"])
@@ -387,6 +413,21 @@ def _swatch(color: str, shape: str, dash: bool = False) -> str:
             f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
             f'border:1.5px dashed {color};vertical-align:middle"></span>'
         )
+    if shape == "rim":
+        return (
+            f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
+            f'background:#2ca02c;border:3px solid {color};vertical-align:middle"></span>'
+        )
+    if shape == "small":
+        return (
+            f'<span style="display:inline-block;width:8px;height:8px;border-radius:50%;'
+            f'background:{color};border:1px solid #666;vertical-align:middle"></span>'
+        )
+    if shape == "dotted-ring":
+        return (
+            f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
+            f'border:1.5px dotted {color};vertical-align:middle"></span>'
+        )
     if shape == "arrow":
         return f'<span style="color:{color};font-weight:bold">&#10230;</span>'
     if shape == "star":
@@ -438,6 +479,16 @@ def legend_html(explorer: Explorer) -> str:
     for name in explorer.overlay_layers:
         label = _plain(style[name].label)
         entries.append((_swatch(style[name].color, "arrow"), label))
+    marks = explorer.marks
+    if marks is not None:
+        entries.append((_swatch(MARK_RIM, "rim"), marks.label))
+        if marks.others:
+            entries.append((_swatch("#2ca02c", "small"), marks.others))
+    graph = explorer.graph
+    if graph is not None:
+        entries.append((_swatch(graph.color, "line"), graph.label))
+        if graph.radius is not None:
+            entries.append((_swatch(graph.color, "dotted-ring"), graph.disc_label))
     if any(p.kind == "goal" for p in explorer.parameters):
         entries.append(('<span style="color:#111">&#9675;</span>', "goals to click on"))
     items = "".join(

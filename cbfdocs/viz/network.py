@@ -17,7 +17,7 @@ from matplotlib.patches import Circle
 from ..sim import Trajectory
 from .style import COMPARISON_COLORS
 
-__all__ = ["EDGE_COLOR", "NetworkOverlay", "network_overlay"]
+__all__ = ["EDGE_COLOR", "NetworkOverlay", "explorer_network", "network_overlay"]
 
 #: Colour of the edges and of the communication disc (a comparison colour, no status).
 EDGE_COLOR = COMPARISON_COLORS[0]
@@ -133,3 +133,48 @@ def network_overlay(
         return draw
 
     return build
+
+
+def explorer_network(scenario: Any, traj: Trajectory) -> list[Any]:
+    """The network of a run of demo 7 for the in-page explorer: what the mp4 draws.
+
+    The ``overlay`` of :meth:`cbfdocs.viz.explorer.Explorer.from_grid`: the edges (width
+    and opacity by weight, as :class:`NetworkOverlay` draws them), the leader's range disc
+    of radius :math:`R` and the leader itself, marked with a dark rim.
+
+    Parameters
+    ----------
+    scenario : ConnectivityScenario
+        The scenario after the run (unused: everything is in the trajectory).
+    traj : Trajectory
+        Its run.
+
+    Returns
+    -------
+    list
+        A :class:`~cbfdocs.viz.explorer.GraphLayer` and an
+        :class:`~cbfdocs.viz.explorer.AgentMarks`.
+    """
+    from ..connectivity import edge_weights
+    from .explorer import AgentMarks, GraphLayer
+
+    x = np.asarray(traj.x, dtype=float)[..., :2]
+    n = x.shape[1]
+    i, j = np.triu_indices(n, k=1)
+    radius = np.asarray(traj.extras["R"], dtype=float).reshape(-1)
+    shares = np.empty((x.shape[0], i.size))
+    for k in range(x.shape[0]):
+        weights, _ = edge_weights(x[k], float(radius[k]))
+        shares[k] = weights[i, j] / _TOP_WEIGHT
+    return [
+        GraphLayer(
+            pairs=np.stack([i, j], axis=1),
+            weights=shares,
+            color=EDGE_COLOR,
+            centre=0,
+            radius=radius,
+            label="communication edge (wider, darker: larger weight a_ij)",
+            disc_label="leader's communication range R",
+        ),
+        AgentMarks((0,), "leader (agent 0, dark rim)"),
+    ]
