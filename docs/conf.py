@@ -51,6 +51,7 @@ extensions = [
     "offline_mathjax",
     "explorer_embed",
     "details",
+    "course_titles",  # "Theory 3 · ...", "Demo 3 · ..." in the sidebar, Prev/Next and search
 ]
 
 templates_path = ["_templates"]
@@ -277,6 +278,10 @@ sphinx_gallery_conf = {
     # are still figures): each animation is drawn once, as its mp4.
     "image_scrapers": ("gallery_scraper.scrape",),
     "remove_config_comments": True,
+    # A cell's last expression is shown as its repr, unless it is a path (what
+    # Explorer.publish returns: the build machine's own path means nothing to a reader) or
+    # a matplotlib artist (``Text(0.5, 1, '...')``).
+    "ignore_repr_types": r"pathlib\.|matplotlib\.(text|axes|legend|lines|patches|collections)",
     "show_signature": False,
     # The timing pages load jQuery and DataTables from CDNs; timings belong in `make bench`.
     "write_computation_times": False,

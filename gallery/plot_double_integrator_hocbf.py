@@ -16,10 +16,13 @@ inside the same exact QP.
 computed when this page was built: the gains :math:`\\alpha_1 = \\alpha_2` (larger: the
 robot brakes later and harder), the acceleration limit :math:`u_{\\max}` and where that
 limit is applied (``qp``: inside the QP, ``clip``: by clipping the QP's answer
-afterwards). Large gains with a small limit ask for more braking than the box allows:
-the QP becomes infeasible (purple), the fallback brakes as hard as it can, and the robot
-may still enter the margin (red). The cyan arrow is the velocity; gray and orange are
-the nominal and filtered accelerations.
+afterwards). The limits are small enough to bind: large gains with a small limit ask for
+more braking than the box allows, the QP becomes infeasible (purple), the fallback
+brakes as hard as it can, and the robot may still enter the margin (red); clipping the
+QP's answer instead shows other runs. Only at :math:`\\alpha = 2` with :math:`u_{\\max}
+= 0.75` m/s² does the QP never ask for more than the limit, and the two ways give the
+same run (the page's default run, below, has :math:`u_{\\max} = 2`). The cyan arrow is
+the velocity; gray and orange are the nominal and filtered accelerations.
 
 Theory: :doc:`/theory/hocbf`. Everything runs
 :class:`cbfdocs.scenarios.double_integrator.DoubleIntegratorHOCBF` through
@@ -29,7 +32,7 @@ Theory: :doc:`/theory/hocbf`. Everything runs
 # %%
 # How the explorer is made
 # ------------------------
-# Three gains, three acceleration limits and the two ways of applying the limit: 18 runs
+# Two gains, three acceleration limits and the two ways of applying the limit: 12 runs
 # of the default layout, at most 50 s each, computed when the page is built.
 
 import matplotlib.pyplot as plt
@@ -55,9 +58,9 @@ explorer = Explorer.from_grid(
     "double-integrator",
     [
         numeric(
-            ("alpha1", "alpha2"), [1.0, 2.0, 4.0], label="α1 = α2 (1/s)", default=2.0
+            ("alpha1", "alpha2"), [2.0, 4.0], label="gains α1 = α2 (1/s)", default=2.0
         ),
-        numeric("u_max", [0.5, 1.0, 2.0], label="u_max (m/s²)", default=2.0),
+        numeric("u_max", [0.25, 0.5, 0.75], label="u_max (m/s²)", default=0.5),
         config_choice(DoubleIntegratorConfig, "limits", label="acceleration limit"),
     ],
     steps=1000,  # 50 s; the CLI's default 3,000 covers its slowest slider setting
@@ -397,7 +400,7 @@ assert (
     and clip_metrics["qp"]["infeasible_steps"] == 0
 )
 assert clip_metrics["clip"]["violations"] > 0
-assert len(explorer.runs) == 18
+assert len(explorer.runs) == 12
 # sphinx_gallery_end_ignore
 
 plt.show()
