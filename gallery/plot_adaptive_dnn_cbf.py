@@ -94,6 +94,10 @@ explorer = Explorer.from_grid(
     overlay=drift_layers,
     view=((-5.5, 5.5), (-3.0, 3.0)),
     title="Adaptive DNN-CBF: filter and unknown drift",
+    caption=(
+        "The robot does not know the drift pushing it; watch how close it comes to "
+        "the obstacles with no model, a learned one and the true one."
+    ),
 )
 explorer.publish()
 

@@ -86,6 +86,10 @@ explorer = Explorer.from_grid(
     steps=1000,
     overlay=explorer_network,
     title="Connectivity: the leader pulls, the filter keeps the team connected",
+    caption=(
+        "Watch the edges: the filter moves the followers so that λ₂, the team's "
+        "connectivity, never drops below ε."
+    ),
 )
 explorer.publish()
 

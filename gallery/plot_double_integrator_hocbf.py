@@ -61,10 +61,19 @@ explorer = Explorer.from_grid(
             ("alpha1", "alpha2"), [2.0, 4.0], label="gains α1 = α2 (1/s)", default=2.0
         ),
         numeric("u_max", [0.25, 0.5, 0.75], label="u_max (m/s²)", default=0.5),
-        config_choice(DoubleIntegratorConfig, "limits", label="acceleration limit"),
+        config_choice(
+            DoubleIntegratorConfig,
+            "limits",
+            label="acceleration limit",
+            labels={"qp": "inside the QP", "clip": "clipped after"},
+        ),
     ],
     steps=1000,  # 50 s; the CLI's default 3,000 covers its slowest slider setting
     title="Double integrator: gains and acceleration limit",
+    caption=(
+        "The robot steers its acceleration; watch when it starts braking and whether "
+        "the limit lets it stop in time."
+    ),
 )
 explorer.publish()
 

@@ -58,6 +58,10 @@ explorer = Explorer.from_grid(
     steps=300,
     overlay=explorer_herd,
     title="Herding: dogs, sheep and the dogs' speed box",
+    caption=(
+        "The dogs (dark rim) move only when a sheep heads for the gray zone; count "
+        "how many sheep two dogs can hold."
+    ),
 )
 explorer.publish()
 

@@ -84,6 +84,10 @@ explorer = Explorer.from_grid(
     ],
     steps=500,
     title="Ten agents: layout and filter",
+    caption=(
+        "Ten agents cross paths; watch the dashed safety discs: under an exact "
+        "filter they touch but never overlap."
+    ),
 )
 explorer.publish()
 

@@ -117,6 +117,10 @@ explorer = Explorer.from_grid(
     overlay=corridor_regions,
     view=WORLD,
     title="OR corridor: filter and layout",
+    caption=(
+        "The robot may cross the wall only through a gate; watch which gate each "
+        "filter picks and how smoothly."
+    ),
 )
 explorer.publish()
 

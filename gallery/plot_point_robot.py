@@ -67,6 +67,10 @@ explorer = Explorer.from_grid(
     ],
     steps=700,  # 35 s: every run that can reach its goal does so well before
     title="Point robot: α, margin and goal",
+    caption=(
+        "The gray arrow is where the robot wants to go, the orange one what the "
+        "filter lets it do; watch it skirt the dashed margins."
+    ),
 )
 explorer.publish()
 

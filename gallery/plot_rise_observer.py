@@ -67,7 +67,16 @@ from cbfdocs.viz.style import COMPARISON_COLORS, SCENE_STYLE
 explorer = Explorer.from_grid(
     "rise-observer",
     [
-        config_choice(RiseObserverConfig, "filter", label="safety filter"),
+        config_choice(
+            RiseObserverConfig,
+            "filter",
+            label="safety filter",
+            labels={
+                "unaware": "ignores d",
+                "worst-case": "worst case",
+                "observer": "observer-aided",
+            },
+        ),
         choice(
             "disturbance",
             {
@@ -79,6 +88,10 @@ explorer = Explorer.from_grid(
     ],
     overlay=explorer_overlay(spacing=1.0),
     title="RISE observer: safety filter and disturbance",
+    caption=(
+        "An unknown wind pushes the robot; watch the estimate (pink arrow) catch up "
+        "and the filter keep the robot out of the margins."
+    ),
 )
 explorer.publish()
 

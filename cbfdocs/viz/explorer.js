@@ -96,6 +96,7 @@
       this.speed = 1;
       this.timer = null;
       this.renders = 0;
+      this.syncing = false;
       const goal = data.parameters.find((p) => p.kind === "goal");
       const candidates = get(models, "candidates");
       candidates.data = goal
@@ -136,6 +137,15 @@
       slider.end = end;
       slider.step = this.t.length > 1 ? Math.max(end / (this.t.length - 1), 1e-3) : 1;
       this.time = Math.min(this.time, end);
+      if (run.view) {  // each run fills the scene (multi-agent layouts differ in size)
+        const sx = get(this.models, "scene_x"), sy = get(this.models, "scene_y");
+        sx.start = run.view.x[0]; sx.end = run.view.x[1];
+        sy.start = run.view.y[0]; sy.end = run.view.y[1];
+      }
+      // The time axes span this run (a short run does not sit in a half-empty plot).
+      const range = get(this.models, "x_range");
+      range.start = 0;
+      range.end = end > 0 ? end : 1;
       get(this.models, "run_label").text = this.describeRun();
       this.showTime(this.time);
     }
@@ -202,8 +212,14 @@
     showTime(time) {
       this.time = time;
       this.frame = this.frameAt(time);
+      // One clock: the slider shows the time of the frame drawn, as the scene's clock does
+      // (play keeps its own, finer time in this.time).
       const slider = get(this.models, "time");
-      if (Math.abs(slider.value - time) > 1e-9) slider.value = time;
+      const shown = this.t[this.frame];
+      if (Math.abs(slider.value - shown) > 1e-9) {
+        this.syncing = true;
+        try { slider.value = shown; } finally { this.syncing = false; }
+      }
       this.render();
     }
 
@@ -379,7 +395,7 @@
       const ex = instance(name, models);
       if (what === "ready") return;
       if (what === "time") {
-        if (Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
+        if (!ex.syncing && Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
       } else if (what === "play") {
         ex.togglePlay();
       } else if (what === "speed") {

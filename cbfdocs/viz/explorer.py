@@ -62,6 +62,7 @@ __all__ = [
     "explorer_dir",
     "goal_picker",
     "numeric",
+    "readout_label",
     "record",
 ]
 
@@ -736,6 +737,9 @@ class Explorer:
         ``((x_min, x_max), (y_min, y_max))`` of the scene (default: everything in the runs).
     max_frames : int, optional
         Frames kept per run (rows are subsampled evenly).
+    caption : str, optional
+        One line under the title: what to look at. A theory page may show the explorer
+        before it defines anything, so the line says it in plain words.
     """
 
     def __init__(
@@ -749,11 +753,13 @@ class Explorer:
         series: SeriesFunction,
         view: tuple[tuple[float, float], tuple[float, float]] | None = None,
         max_frames: int = 240,
+        caption: str = "",
     ) -> None:
         if not name or not all(c.isalnum() or c == "-" for c in name):
             raise ValueError(f"explorer name {name!r} must be letters, digits and '-'")
         self.name = name
         self.title = title
+        self.caption = caption
         self.parameters = tuple(parameters)
         grid = set(itertools.product(*(range(len(p.options)) for p in self.parameters)))
         missing = grid - set(runs)
@@ -763,6 +769,12 @@ class Explorer:
         self.panels = tuple(panels)
         self.series = series
         self.max_frames = int(max_frames)
+        #: A view given by the caller holds for every run, and so does the view of
+        #: single-robot runs (a goal picker's scene must not move); otherwise each
+        #: multi-agent run gets its own (:meth:`run_view`), of the same shape.
+        self.fixed_view = view is not None or all(
+            _positions(run.trajectory).shape[1] == 1 for run in self.runs.values()
+        )
         self.view = view or self._view()
         self._series: dict[tuple[int, ...], Mapping[str, np.ndarray]] = {}
 
@@ -784,6 +796,7 @@ class Explorer:
         name: str | None = None,
         view: tuple[tuple[float, float], tuple[float, float]] | None = None,
         max_frames: int = 240,
+        caption: str = "",
     ) -> Explorer:
         """Run a registered demo once per combination of the parameters' options.
 
@@ -811,6 +824,8 @@ class Explorer:
             Scene limits (default: everything in the runs).
         max_frames : int, optional
             Frames kept per run.
+        caption : str, optional
+            One line under the title: what to look at.
 
         Returns
         -------
@@ -841,11 +856,43 @@ class Explorer:
             series=series,
             view=view,
             max_frames=max_frames,
+            caption=caption,
         )
 
-    def _view(self) -> tuple[tuple[float, float], tuple[float, float]]:
+    def run_view(self, combo: tuple[int, ...]) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The scene limits of one run: what it uses, widened to the scene's aspect ratio.
+
+        Multi-agent layouts differ in size (a swap within 5 m, a pen 20 m wide): each run is
+        shown filling the scene rather than in a corner of the largest.
+
+        Parameters
+        ----------
+        combo : tuple of int
+            Option indices of the run.
+
+        Returns
+        -------
+        tuple
+            ``((x_min, x_max), (y_min, y_max))``.
+        """
+        if self.fixed_view:
+            return self.view
+        (x0, x1), (y0, y1) = self._view([self.runs[combo]], goals=False)
+        (gx0, gx1), (gy0, gy1) = self.view
+        aspect = (gy1 - gy0) / (gx1 - gx0)
+        width, height = x1 - x0, y1 - y0
+        if height < aspect * width:
+            height = aspect * width
+        else:
+            width = height / aspect
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        return (cx - width / 2, cx + width / 2), (cy - height / 2, cy + height / 2)
+
+    def _view(
+        self, runs: Sequence[RecordedRun] | None = None, *, goals: bool = True
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
         lows, highs = [], []
-        for run in self.runs.values():
+        for run in self.runs.values() if runs is None else runs:
             traj = run.trajectory
             pos = _positions(traj).reshape(-1, 2)
             obs = np.asarray(traj.obstacles).reshape(-1, 4)
@@ -857,7 +904,7 @@ class Explorer:
             allpts = np.concatenate(pts)
             lows.append(allpts.min(axis=0))
             highs.append(allpts.max(axis=0))
-        for param in self.parameters:
+        for param in self.parameters if goals else ():
             for option in param.options:
                 if option.point is not None:
                     lows.append(np.asarray(option.point))
@@ -954,6 +1001,11 @@ class Explorer:
         return names
 
     @property
+    def readout_labels(self) -> list[str]:
+        """The readouts' names as the page shows them (:func:`readout_label`)."""
+        return [readout_label(name) for name in self.readout_names]
+
+    @property
     def readout_names(self) -> list[str]:
         """The readouts' names, in the scenario's order."""
         names: list[str] = []
@@ -977,6 +1029,9 @@ class Explorer:
         for combo, run in self.runs.items():
             values = self.run_series(combo)
             encoded = _encode_run(run, values, keys, self.max_frames, names)
+            if not self.fixed_view:
+                x_lim, y_lim = self.run_view(combo)
+                encoded.payload["view"] = {"x": _round_view(x_lim), "y": _round_view(y_lim)}
             runs[",".join(map(str, combo))] = encoded.payload
             end = max(end, encoded.end_time)
         return {
@@ -1005,7 +1060,7 @@ class Explorer:
                 }
                 for panel in self.panels
             ],
-            "readouts": names,
+            "readouts": [readout_label(n) for n in names],
             "overlay_layers": self.overlay_layers,
             "runs": runs,
         }
@@ -1113,6 +1168,35 @@ class Explorer:
         fragment = folder / f"{self.name}.html"
         fragment.write_text(self.fragment(DATA_SRC_PLACEHOLDER), encoding="utf-8")
         return fragment
+
+
+_GREEK = {"lambda": "λ", "alpha": "α", "theta": "θ", "delta": "δ", "eps": "ε", "sigma": "σ"}
+_SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def readout_label(name: str) -> str:
+    """A readout's name in the page's spelling: ``"lambda_2"`` as ``"λ₂"``, ``"Min
+    Distance"`` as ``"min distance"`` (the window's names are ASCII and title-cased).
+
+    Parameters
+    ----------
+    name : str
+        The name the scenario's ``readouts()`` gives.
+
+    Returns
+    -------
+    str
+        The label.
+    """
+    words = []
+    for word in name.split(" "):
+        base, _, sub = word.partition("_")
+        if base in _GREEK and (not sub or sub.isdigit()):
+            word = _GREEK[base] + sub.translate(_SUBSCRIPTS)
+        elif len(word) > 1 and word[0].isupper() and word[1:].islower():
+            word = word.lower()  # "Min Distance" -> "min distance"; "QP", "CBF" stay
+        words.append(word)
+    return " ".join(words)
 
 
 #: Where :meth:`Explorer.publish` puts the data URL; the directive fills it in per page.

@@ -8,6 +8,7 @@ every change of a widget. Models that the script updates are named ``<role>`` in
 
 from __future__ import annotations
 
+import html
 from typing import TYPE_CHECKING, Any
 
 from .style import SCENE_STYLE
@@ -37,6 +38,7 @@ table.cbfdocs-readouts { border-collapse: collapse; font-size: 13px; margin: 2px
 .cbfdocs-readouts th { font-weight: 600; white-space: nowrap; }
 .cbfdocs-readouts td { font-family: monospace; overflow-wrap: anywhere; }
 .cbfdocs-run { font-size: 13px; }
+.cbfdocs-caption { font-size: 14px; margin-top: 2px; color: #333; }
 .cbfdocs-legend { font-size: 12px; line-height: 1.5; }
 .cbfdocs-key { display: inline-block; margin-right: 12px; white-space: nowrap; }
 """
@@ -85,6 +87,11 @@ def _arrow(fig: Any, layer: str, source: Any, head: int = 8) -> Any:
     return arrow
 
 
+def _robots(run: Any) -> int:
+    x = run.trajectory.x
+    return 1 if x.ndim == 2 else int(x.shape[1])
+
+
 def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
     from bokeh.models import Label, Range1d
     from bokeh.plotting import figure
@@ -92,11 +99,12 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
     (x0, x1), (y0, y1) = explorer.view
     frame_width = SCENE_WIDTH - 60
     frame_height = max(120, round(frame_width * (y1 - y0) / (x1 - x0)))
+    models["scene_x"], models["scene_y"] = Range1d(x0, x1), Range1d(y0, y1)
     fig = figure(
         width=SCENE_WIDTH,
         height=frame_height + 50,
-        x_range=Range1d(x0, x1),
-        y_range=Range1d(y0, y1),
+        x_range=models["scene_x"],
+        y_range=models["scene_y"],
         sizing_mode="scale_width",
         tools="",
         toolbar_location=None,
@@ -187,7 +195,18 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
         line_width=1.5,
     )
     models["goal"] = _empty("x", "y")
-    fig.scatter("x", "y", source=models["goal"], marker="star", size=18, color=style["goal"].color)
+    # Many agents: small, light stars under the agents (a swap's goals are the others'
+    # starts, and 18 px stars hid the agents at t = 0).
+    many = any(_robots(run) > 1 for run in explorer.runs.values())
+    fig.scatter(
+        "x",
+        "y",
+        source=models["goal"],
+        marker="star",
+        size=10 if many else 18,
+        color=style["goal"].color,
+        alpha=0.45 if many else 1.0,
+    )
     for layer in _ARROW_LAYERS:
         models[layer] = _empty("x0", "y0", "x1", "y1")
         _arrow(fig, layer, models[layer])
@@ -575,7 +594,12 @@ def build_document(explorer: Explorer) -> tuple[str, str]:
         sizing_mode="stretch_width",
         styles={"flex-wrap": "wrap", "gap": "12px"},
     )
-    title = Div(text=f"<strong>{explorer.title}</strong>", sizing_mode="stretch_width")
+    heading = f"<strong>{html.escape(explorer.title)}</strong>"
+    if explorer.caption:
+        heading += f'<div class="cbfdocs-caption">{html.escape(explorer.caption)}</div>'
+    title = Div(
+        text=heading, sizing_mode="stretch_width", name="explorer-title", stylesheets=[sheet]
+    )
     legend = Div(
         text=legend_html(explorer),
         name="legend",
