@@ -87,3 +87,84 @@ def test_switched_off_leaves_execution_to_myst_nb(tmp_path: Path) -> None:
     assert "ahead of reading" not in log
     assert log.count("Executing notebook using") == 2, log
     assert "answer 14" in (out / "page2.html").read_text()
+
+
+def test_course_tags_follow_the_course_order() -> None:
+    sys.path.insert(0, str(DOCS_EXT))
+    from course_titles import course_tags
+
+    order = [
+        "theory/point_robot",
+        "theory/point_robot_deadlock",
+        "auto_examples/plot_point_robot",
+        "theory/hocbf",
+        "auto_examples/plot_double_integrator_hocbf",
+        "theory/qp_solver",
+    ]
+    assert course_tags(order) == {
+        "theory/point_robot": "Theory 1",
+        "theory/point_robot_deadlock": "Theory 1",
+        "auto_examples/plot_point_robot": "Demo 1",
+        "theory/hocbf": "Theory 2",
+        "auto_examples/plot_double_integrator_hocbf": "Demo 2",
+        "theory/qp_solver": "Appendix",
+    }
+
+
+def test_serve_site_parses_byte_ranges() -> None:
+    sys.path.insert(0, str(DOCS_EXT))
+    import pytest
+    from serve_site import parse_range
+
+    assert parse_range("bytes=0-499", 1000) == (0, 499)
+    assert parse_range("bytes=500-", 1000) == (500, 999)
+    assert parse_range("bytes=-200", 1000) == (800, 999)
+    assert parse_range("bytes=900-5000", 1000) == (900, 999)
+    assert parse_range("bytes=10-20, 30-40", 1000) == (10, 20)  # the first range only
+    assert parse_range("items=0-1", 1000) is None
+    assert parse_range("bytes=-", 1000) is None
+    with pytest.raises(ValueError):
+        parse_range("bytes=1000-", 1000)
+    with pytest.raises(ValueError):
+        parse_range("bytes=20-10", 1000)
+
+
+def test_serve_site_answers_ranges_over_http(tmp_path: Path) -> None:
+    """The server of `make serve`: 206 with the asked bytes, 416 past the end, 200 without."""
+    import threading
+    import urllib.error
+    import urllib.request
+
+    sys.path.insert(0, str(DOCS_EXT))
+    from serve_site import make_server
+
+    data = bytes(range(256)) * 40
+    (tmp_path / "index.html").write_text("<p>site</p>", encoding="utf-8")
+    (tmp_path / "video.mp4").write_bytes(data)
+    server = make_server(tmp_path, "127.0.0.1", 0, quiet=True)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    url = f"http://127.0.0.1:{server.server_address[1]}/video.mp4"
+    try:
+        request = urllib.request.Request(url, headers={"Range": "bytes=1000-1099"})
+        with urllib.request.urlopen(request) as response:
+            assert response.status == 206
+            assert response.headers["Content-Range"] == f"bytes 1000-1099/{len(data)}"
+            assert response.read() == data[1000:1100]
+        with urllib.request.urlopen(url) as response:
+            assert response.status == 200 and response.headers["Accept-Ranges"] == "bytes"
+            assert response.read() == data
+        past = urllib.request.Request(url, headers={"Range": f"bytes={len(data)}-"})
+        try:
+            urllib.request.urlopen(past)
+            raise AssertionError("a range past the end was answered")
+        except urllib.error.HTTPError as error:
+            assert error.code == 416
+    finally:
+        server.shutdown()
+        server.server_close()
+
+
+def test_make_serve_uses_the_range_server() -> None:
+    makefile = (DOCS_EXT.parents[1] / "Makefile").read_text(encoding="utf-8")
+    serve = makefile.split("\nserve:", 1)[1].split("\n\n", 1)[0]
+    assert "docs/_ext/serve_site.py" in serve and "http.server" not in serve

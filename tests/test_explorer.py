@@ -417,3 +417,123 @@ def test_agents_carry_their_safety_disc_and_the_legend_follows_the_runs():
     robot = Explorer.from_grid("point-robot", [choice("a", {"one": {}})], steps=3)
     assert "agent_radius" not in robot.payload()["runs"]["0"]
     assert SCENE_STYLE["obstacle"].label in legend_html(robot)
+
+
+# -- words on the page, the network of demo 7, the dogs of demo 8, per-run views --------------
+
+
+def test_config_choice_labels_buttons_in_words():
+    from cbfdocs.scenarios.double_integrator import DoubleIntegratorConfig
+
+    param = config_choice(
+        DoubleIntegratorConfig, "limits", labels={"qp": "inside the QP", "clip": "clipped"}
+    )
+    assert [o.label for o in param.options] == ["inside the QP", "clipped"]
+    assert [dict(o.overrides) for o in param.options] == [{"limits": "qp"}, {"limits": "clip"}]
+    assert param.options[param.default].overrides == {"limits": DoubleIntegratorConfig().limits}
+    partly = config_choice(DoubleIntegratorConfig, "limits", labels={"qp": "inside the QP"})
+    assert [o.label for o in partly.options] == ["inside the QP", "clip"]
+    with pytest.raises(ValueError, match="same button"):
+        config_choice(DoubleIntegratorConfig, "limits", labels={"qp": "x", "clip": "x"})
+
+
+@pytest.mark.parametrize(
+    ("name", "label"),
+    [
+        ("lambda_2", "λ₂"),
+        ("lambda_3", "λ₃"),
+        ("Min Distance", "min distance"),
+        ("QP status", "QP status"),
+        ("to P", "to P"),
+        ("edges", "edges"),
+    ],
+)
+def test_readout_labels_are_spelled_as_on_the_page(name, label):
+    from cbfdocs.viz.explorer import readout_label
+
+    assert readout_label(name) == label
+
+
+def test_connectivity_explorer_carries_the_network():
+    from cbfdocs.connectivity import edge_weights
+    from cbfdocs.scenarios.connectivity import ONG2025_PRESET
+    from cbfdocs.viz.explorer_bokeh import legend_html
+    from cbfdocs.viz.network import EDGE_COLOR, explorer_network
+
+    ex = Explorer.from_grid(
+        "connectivity",
+        [choice("c", {"one": {}})],
+        base=ONG2025_PRESET,
+        steps=5,
+        overlay=explorer_network,
+    )
+    run = ex.runs[(0,)]
+    graph = run.graph
+    assert graph is not None and graph.color == EDGE_COLOR and graph.centre == 0
+    traj = run.trajectory
+    weights, _ = edge_weights(traj.x[3], ONG2025_PRESET["R"])
+    i, j = graph.pairs.T
+    np.testing.assert_allclose(graph.weights[3] * (np.e - 1), weights[i, j], atol=1e-12)
+    assert (graph.weights[3] > 0).sum() == (np.triu(weights, 1) > 0).sum() > 0
+    assert run.marks is not None and run.marks.indices == (0,)
+    payload = ex.payload()["runs"]["0"]
+    assert payload["graph"]["pairs"] == graph.pairs.tolist()
+    shares = dequantise(payload["graph"]["w"]).reshape(payload["frames"], -1)
+    np.testing.assert_allclose(shares, graph.weights[: payload["frames"]], atol=1e-3)
+    np.testing.assert_allclose(dequantise(payload["graph"]["radius"]), ONG2025_PRESET["R"])
+    assert payload["marks"]["indices"] == [0]
+    legend = legend_html(ex)
+    assert "leader" in legend and "communication edge" in legend and "range R" in legend
+
+
+def test_herding_explorer_marks_the_dogs():
+    from cbfdocs.viz.explorer_bokeh import legend_html
+    from cbfdocs.viz.herding import SHEEP_SCALE, explorer_herd
+
+    ex = Explorer.from_grid(
+        "herding",
+        [numeric("n_dogs", [1, 2], default=2), numeric("n_sheep", [4])],
+        steps=3,
+        overlay=explorer_herd,
+    )
+    for combo, dogs in (((0, 0), 1), ((1, 0), 2)):
+        marks = ex.runs[combo].marks
+        assert marks is not None and marks.indices == tuple(range(dogs))
+        assert marks.others_scale == SHEEP_SCALE < 1
+    legend = legend_html(ex)
+    assert "dog (dark rim)" in legend and "sheep" in legend
+
+
+def test_multi_agent_runs_each_fill_the_scene_and_single_robots_keep_one_view():
+    swarm = Explorer.from_grid(
+        "multi-agent",
+        [
+            choice(
+                "layout", {"swap": {"scenario": "circle-swap"}, "pen": {"scenario": "shepherding"}}
+            )
+        ],
+        steps=3,
+    )
+    assert not swarm.fixed_view
+    (sx0, sx1), (sy0, sy1) = swarm.run_view((0,))
+    (gx0, gx1), (gy0, gy1) = swarm.view
+    assert (sx1 - sx0) < 0.8 * (gx1 - gx0), "the swap is shown in the corner of the pen"
+    aspect = (gy1 - gy0) / (gx1 - gx0)
+    assert (sy1 - sy0) / (sx1 - sx0) == pytest.approx(aspect)
+    pos = swarm.runs[(0,)].trajectory.x[..., :2].reshape(-1, 2)
+    assert sx0 <= pos[:, 0].min() and pos[:, 0].max() <= sx1
+    assert sy0 <= pos[:, 1].min() and pos[:, 1].max() <= sy1
+    views = {key: run["view"] for key, run in swarm.payload()["runs"].items()}
+    assert views["0"] != views["1"]
+    robot = Explorer.from_grid("point-robot", [numeric("alpha", [0.5, 2.0])], steps=3)
+    assert robot.fixed_view and "view" not in robot.payload()["runs"]["0"]
+
+
+def test_caption_is_shown_under_the_title(small_explorer):
+    from cbfdocs.viz.explorer_bokeh import build_document
+
+    small_explorer.caption = "Watch the <orange> arrow."
+    script, _ = build_document(small_explorer)
+    # the Div's HTML, escaped once more inside the embedding script
+    assert "cbfdocs-caption" in script and "Watch the &amp;lt;orange&amp;gt; arrow." in script
+    assert "<orange>" not in script

@@ -626,6 +626,20 @@ def _obstacles(traj: Trajectory, rows: np.ndarray) -> tuple[list[list[float]], b
     return np.round(first, 4).tolist(), not same
 
 
+def _widen(
+    view: tuple[tuple[float, float], tuple[float, float]], aspect: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``view`` grown about its centre to height/width ``aspect``."""
+    (x0, x1), (y0, y1) = view
+    width, height = x1 - x0, y1 - y0
+    if height < aspect * width:
+        height = aspect * width
+    else:
+        width = height / aspect
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return (cx - width / 2, cx + width / 2), (cy - height / 2, cy + height / 2)
+
+
 def _round_view(limits: tuple[float, float]) -> list[float]:
     return [round(float(limits[0]), 3), round(float(limits[1]), 3)]
 
@@ -776,6 +790,8 @@ class Explorer:
             _positions(run.trajectory).shape[1] == 1 for run in self.runs.values()
         )
         self.view = view or self._view()
+        if not self.fixed_view:
+            self.view = self._shared_shape(self.view)
         self._series: dict[tuple[int, ...], Mapping[str, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ construction
@@ -859,6 +875,17 @@ class Explorer:
             caption=caption,
         )
 
+    def _shared_shape(
+        self, union: tuple[tuple[float, float], tuple[float, float]]
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The union of the runs, widened to the mean shape of the runs (geometric mean of
+        their height/width), so that no run fills only a strip of the scene."""
+        shapes = []
+        for run in self.runs.values():
+            (x0, x1), (y0, y1) = self._view([run], goals=False)
+            shapes.append((y1 - y0) / (x1 - x0))
+        return _widen(union, float(np.exp(np.mean(np.log(shapes)))))
+
     def run_view(self, combo: tuple[int, ...]) -> tuple[tuple[float, float], tuple[float, float]]:
         """The scene limits of one run: what it uses, widened to the scene's aspect ratio.
 
@@ -877,16 +904,8 @@ class Explorer:
         """
         if self.fixed_view:
             return self.view
-        (x0, x1), (y0, y1) = self._view([self.runs[combo]], goals=False)
         (gx0, gx1), (gy0, gy1) = self.view
-        aspect = (gy1 - gy0) / (gx1 - gx0)
-        width, height = x1 - x0, y1 - y0
-        if height < aspect * width:
-            height = aspect * width
-        else:
-            width = height / aspect
-        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-        return (cx - width / 2, cx + width / 2), (cy - height / 2, cy + height / 2)
+        return _widen(self._view([self.runs[combo]], goals=False), (gy1 - gy0) / (gx1 - gx0))
 
     def _view(
         self, runs: Sequence[RecordedRun] | None = None, *, goals: bool = True
