@@ -314,6 +314,9 @@ html_theme_options = {
     "collapse_navbar": True,
     "icon_links": [],
 }
+# The theme's sidebar repeats the search field of the header (two search boxes on every
+# page); the header's field (an icon on a phone) is the one that stays.
+html_sidebars = {"**": ["navbar-logo.html", "icon-links.html", "sbt-sidebar-nav.html"]}
 # An empty default mode makes the theme log a console error on a first visit.
 html_context = {"default_mode": "auto"}
 

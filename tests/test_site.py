@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import html
 import os
+import re
 import sys
 import threading
 from collections.abc import Iterator
@@ -606,3 +607,438 @@ def test_one_spelling_of_two_dimensional(site: Path) -> None:
         if re.search(r"(?<![\w.-])2D(?![\w-])", body):
             offenders.append(rel)
     assert not offenders, f'pages that write "2D" instead of "2-D": {offenders[:10]}'
+
+
+# -- issue 23: the site on a phone and on a desktop -------------------------------------------
+
+PHONE = {"width": 390, "height": 844}
+DESKTOP = {"width": 1440, "height": 900}
+WIDTHS = [pytest.param(DESKTOP, id="1440px"), pytest.param(PHONE, id="390px-touch")]
+
+
+@pytest.fixture(scope="module")
+def phone(browser: Any) -> Iterator[Any]:
+    """A phone: 390 px wide, touch, device scale 2."""
+    ctx = browser.new_context(
+        viewport=PHONE, device_scale_factor=2, is_mobile=True, has_touch=True
+    )
+    ctx.set_default_timeout(TIMEOUT_MS)
+    yield ctx
+    ctx.close()
+
+
+def _open(ctx: Any, base_url: str, rel: str, size: dict[str, int] | None = None) -> Any:
+    page = ctx.new_page()
+    if size is not None:
+        page.set_viewport_size(size)
+    page.goto(base_url + rel, wait_until="load")
+    _wait_for_math(page)
+    return page
+
+
+def _device(request: Any, size: dict[str, int], context: Any) -> Any:
+    return request.getfixturevalue("phone") if size == PHONE else context
+
+
+_CONTROL_TARGETS = """([model, kind]) => {
+  const v = Bokeh.index.get_one(Bokeh.documents[0].get_model_by_name(model));
+  v.el.scrollIntoView({block: "center"});
+  const root = v.shadow_el || v.el.shadowRoot;
+  const parts = kind === 'choice' ? [...root.querySelectorAll('.bk-btn')]
+                                  : [root.querySelector('.noUi-target')];
+  return parts.map(el => {
+    const r = el.getBoundingClientRect();
+    const [cx, cy] = [r.x + r.width / 2, r.y + r.height / 2];
+    let hit = document.elementFromPoint(cx, cy);
+    while (hit && hit.shadowRoot) {   // descend into Bokeh's shadow roots
+      const inner = hit.shadowRoot.elementFromPoint(cx, cy);
+      if (!inner || inner === hit) break;
+      hit = inner;
+    }
+    return {x: r.x, y: r.y, width: r.width, height: r.height,
+            topmost: hit === el || el.contains(hit), text: el.textContent};
+  });
+}"""
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_phone_every_explorer_option_can_be_tapped(phone: Any, base_url: str, rel: str) -> None:
+    """At 390 px (touch) every option of every control lies inside the screen, on top, and
+    a tap on it selects it (issue 23, item 1)."""
+    page = _open(phone, base_url, rel)
+    try:
+        name = _explorer_name(page)
+        params = _state(page, name)["parameters"]
+        for index, param in enumerate(params):
+            if param["kind"] == "goal" or param["n"] < 2:
+                continue
+            model = "param-" + param["name"]
+            for option in range(param["n"]):
+                targets = page.evaluate(_CONTROL_TARGETS, [model, param["kind"]])
+                if param["kind"] == "choice":
+                    box = targets[option]
+                    x, y = box["x"] + box["width"] / 2, box["y"] + box["height"] / 2
+                else:  # the slider's track: option k sits at k / (n - 1) of it
+                    box = targets[0]
+                    x = box["x"] + box["width"] * option / (param["n"] - 1)
+                    x = min(max(x, box["x"] + 1), box["x"] + box["width"] - 1)
+                    y = box["y"] + box["height"] / 2
+                assert 0 <= box["x"] and box["x"] + box["width"] <= PHONE["width"] + 0.5, (
+                    f"{rel}: {param['name']} option {option} is off the screen: {box}"
+                )
+                assert box["topmost"], f"{rel}: {param['name']} option {option} is covered"
+                page.touchscreen.tap(x, y)
+                page.wait_for_timeout(50)
+                chosen = _state(page, name)["selection"][index]
+                assert chosen == option, (
+                    f"{rel}: tapping {param['name']} option {option} selected {chosen}"
+                )
+        width = page.evaluate("() => document.documentElement.scrollWidth")
+        assert width <= PHONE["width"], f"{rel}: the page is {width} px wide on a phone"
+    finally:
+        page.close()
+
+
+@pytest.mark.parametrize("size", WIDTHS)
+def test_api_page_names_and_summaries_are_readable(
+    request: Any, context: Any, base_url: str, site: Path, size: dict[str, int]
+) -> None:
+    """The API tables size their columns by words: a module name is never broken into
+    letters, a summary is never cut off (issue 23, item 2)."""
+    module_page = "api/generated/cbfdocs.viz.explorer.html"
+    for rel in ("api.html", module_page):
+        page = _open(_device(request, size, context), base_url, rel, size)
+        try:
+            rows = page.evaluate(
+                """() => [...document.querySelectorAll('table.autosummary tr')].map(tr => {
+                  const [name, summary] = tr.querySelectorAll('td');
+                  const code = name.querySelector('code') || name;
+                  const line = parseFloat(getComputedStyle(code).lineHeight) || 20;
+                  const lines = code.getBoundingClientRect().height / line;
+                  return {text: code.textContent, lines: lines,
+                          clipped: summary ? summary.scrollWidth > summary.clientWidth + 1 : false,
+                          nowrap: summary ? getComputedStyle(summary).whiteSpace : ''};
+                })"""
+            )
+            assert rows, f"{rel}: no autosummary table"
+            longest = max(len(r["text"]) for r in rows)
+            limit = 1.5 if size == DESKTOP else max(2.5, longest / 30 + 1)
+            broken = [r for r in rows if r["lines"] > limit]
+            assert not broken, f"{rel} at {size['width']} px: names broken up: {broken[:3]}"
+            assert not [r for r in rows if r["clipped"] or r["nowrap"] == "nowrap"], (
+                f"{rel} at {size['width']} px: summaries cut off"
+            )
+            if size == DESKTOP and rel == "api.html":
+                height = page.evaluate("() => document.documentElement.scrollHeight")
+                assert height < 6000, f"api.html is {height} px tall at 1440 px"
+        finally:
+            page.close()
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_video_can_be_scrubbed(visit: Any, rel: str) -> None:
+    """A seek holds (the server answers byte ranges, as `make serve` does; issue 23, item 3)."""
+    page = visit(rel).page
+    result = page.locator("video").first.evaluate(
+        """async v => {
+          const wait = (event, ms) => new Promise(resolve => {
+            const timer = setTimeout(() => resolve('timeout'), ms);
+            v.addEventListener(event, () => { clearTimeout(timer); resolve(event); },
+                               {once: true});
+          });
+          v.muted = true;
+          v.pause();
+          if (v.readyState < 1) { v.load(); await wait('loadedmetadata', 10000); }
+          const target = 0.6 * v.duration;
+          const seeked = wait('seeked', 10000);
+          v.currentTime = target;
+          const event = await seeked;
+          await new Promise(r => setTimeout(r, 500));
+          return {event, target, now: v.currentTime, duration: v.duration};
+        }"""
+    )
+    assert result["event"] == "seeked", f"{rel}: the seek never finished: {result}"
+    assert result["now"] == pytest.approx(result["target"], abs=0.25), (
+        f"{rel}: the video snapped back after a seek: {result}"
+    )
+
+
+@pytest.mark.parametrize("size", WIDTHS)
+def test_search_results_fit_the_screen(
+    request: Any, context: Any, base_url: str, size: dict[str, int]
+) -> None:
+    """Search results wrap at 390 px and 1440 px (issue 23, item 4)."""
+    page = _open(_device(request, size, context), base_url, "search.html?q=barrier", size)
+    try:
+        page.wait_for_function("() => document.querySelectorAll('#search-results li').length >= 5")
+        widths = page.evaluate(
+            "() => [document.documentElement.scrollWidth, document.documentElement.clientWidth]"
+        )
+        assert widths[0] <= widths[1], f"search.html is {widths[0]} px wide at {size['width']}"
+    finally:
+        page.close()
+
+
+def test_home_page_links_every_demo(visit: Any) -> None:
+    """Every row of the demo table links its theory and demo pages (issue 23, item 5)."""
+    page = visit("index.html").page
+    rows = page.evaluate(
+        """() => [...document.querySelectorAll('article table tbody tr')].map(tr =>
+             [tr.cells[0].textContent.trim(),
+              [...tr.querySelectorAll('a')].map(a => a.getAttribute('href'))])"""
+    )
+    assert len(rows) >= 8, rows
+    for number, links in rows:
+        assert any("theory/" in h for h in links), f"demo {number}: no theory link"
+        assert any("auto_examples/plot_" in h for h in links), f"demo {number}: no demo link"
+    assert "coming" not in page.locator("article table").inner_text().lower()
+
+
+def _model_data(page: Any, name: str, source: str) -> dict[str, Any]:
+    return dict(
+        page.evaluate(
+            """([name, key]) => {
+              const ex = window.cbfdocsExplorer.instances[name];
+              const src = ex.models instanceof Map ? ex.models.get(key) : ex.models[key];
+              const out = {};
+              for (const [k, v] of Object.entries(src.data)) out[k] = Array.from(v);
+              return out; }""",
+            [name, source],
+        )
+    )
+
+
+def test_connectivity_explorer_shows_the_network(visit: Any) -> None:
+    """Edges, the leader and its communication disc, buttons in words, and a default run
+    without the red dip (issue 23, item 6)."""
+    rel = "auto_examples/plot_connectivity_mcbf.html"
+    if not (SITE / rel).is_file():
+        pytest.skip(f"no {rel}")
+    page = visit(rel).page
+    name = _explorer_name(page)
+    state = _set_time(page, name, 0.5)
+    edges = _model_data(page, name, "edges")
+    assert len(edges["xs"]) >= 4, f"the scene shows {len(edges['xs'])} edges"
+    assert len(set(edges["width"])) > 1, "every edge drawn alike: weights not shown"
+    disc = _model_data(page, name, "range")
+    robots = _model_data(page, name, "robots")
+    assert disc["r"] == [pytest.approx(1.3, abs=1e-3)], disc
+    assert [disc["x"][0], disc["y"][0]] == pytest.approx([robots["x"][0], robots["y"][0]])
+    assert robots["rim_width"][0] > max(robots["rim_width"][1:]), "the leader is not marked"
+    legend = page.evaluate("() => Bokeh.documents[0].get_model_by_name('legend').text")
+    assert "leader" in legend and "communication edge" in legend
+    labels = [label for p in _labels(page, name) for label in p]
+    assert "matrix CBF" in labels
+    for raw in ("mcbf", "scalar-lambda2", "seed-eigenstep"):
+        assert raw not in labels, f"a button shows the id {raw!r}"
+    statuses = page.evaluate("n => Array.from(window.cbfdocsExplorer.instances[n].status)", name)
+    assert 3 not in statuses, "the default run shows a violated stretch"
+    assert state["frame"] > 0
+
+
+def _labels(page: Any, name: str) -> list[list[str]]:
+    return list(
+        page.evaluate(
+            "n => window.cbfdocsExplorer.instances[n].data.parameters.map(p => p.options)",
+            name,
+        )
+    )
+
+
+def test_herding_explorer_tells_dogs_from_sheep(visit: Any) -> None:
+    """Dogs with a dark rim, smaller sheep, and the page's two dogs and four sheep as the
+    default run (issue 23, item 7)."""
+    rel = "auto_examples/plot_herding.html"
+    if not (SITE / rel).is_file():
+        pytest.skip(f"no {rel}")
+    page = visit(rel).page
+    name = _explorer_name(page)
+    state = _state(page, name)
+    chosen = {
+        p["name"]: _labels(page, name)[i][state["selection"][i]]
+        for i, p in enumerate(state["parameters"])
+    }
+    assert chosen["n_dogs"] == "2" and chosen["n_sheep"] == "4", chosen
+    robots = _model_data(page, name, "robots")
+    assert len(robots["x"]) == 6
+    dogs, sheep = robots["rim_width"][:2], robots["rim_width"][2:]
+    assert min(dogs) > max(sheep), f"dogs and sheep drawn alike: {robots['rim_width']}"
+    assert max(robots["r"][2:]) < min(robots["r"][:2])
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_every_explorer_choice_shows_a_difference(visit: Any, rel: str) -> None:
+    """Every option of every control changes the run in some setting of the others
+    (issue 23, item 8)."""
+    page = visit(rel).page
+    name = _explorer_name(page)
+    report = page.evaluate(
+        """n => {
+          const ex = window.cbfdocsExplorer.instances[n];
+          const runs = ex.data.runs, params = ex.data.parameters;
+          const pos = key => {  // the decoded positions of a run, rounded to 1 mm
+            const q = runs[key].pos, codes = atob(q.d);
+            let out = '';
+            for (let i = 0; i < codes.length; i += 2) {
+              const c = codes.charCodeAt(i) | (codes.charCodeAt(i + 1) << 8);
+              out += Math.round((q.o + q.s * ((c << 16) >> 16)) * 1000) + ',';
+            }
+            return out + runs[key].status;
+          };
+          const same = [];
+          params.forEach((p, i) => {
+            for (let a = 0; a < p.options.length; a++) {
+              for (let b = a + 1; b < p.options.length; b++) {
+                let differ = false;
+                for (const key of Object.keys(runs)) {
+                  const sel = key.split(',').map(Number);
+                  if (sel[i] !== a) continue;
+                  const other = sel.slice(); other[i] = b;
+                  differ = differ || pos(key) !== pos(other.join(','));
+                }
+                if (!differ) same.push(p.name + ': ' + p.options[a] + ' = ' + p.options[b]);
+              }
+            }
+          });
+          return same;
+        }""",
+        name,
+    )
+    assert not report, f"{rel}: options that never change the run: {report}"
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_printed_output_is_for_readers(site: Path, rel: str) -> None:
+    """No build-machine paths, no raw floats in the printed output (issue 23, item 9)."""
+    import re
+
+    text = (site / rel).read_text(encoding="utf-8")
+    outputs = re.findall(r'class="sphx-glr-script-out".*?</pre>', text, flags=re.S)
+    body = html.unescape(re.sub(r"<[^>]+>", "", "\n".join(outputs)))
+    assert "PosixPath(" not in body and str(ROOT) not in body, f"{rel}: a path is printed"
+    raw = re.findall(r"(?<![\w.])\d+\.\d{9,}\b", body)
+    assert not raw, f"{rel}: raw floats printed: {raw[:5]}"
+
+
+@pytest.mark.parametrize("size", WIDTHS)
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_printed_commands_wrap_in_their_boxes(
+    request: Any, context: Any, base_url: str, rel: str, size: dict[str, int]
+) -> None:
+    """Printed output wraps inside its box: a long ``cbfdocs run`` command is read whole
+    without scrolling (issue 23, item 9)."""
+    page = _open(_device(request, size, context), base_url, rel, size)
+    try:
+        cut = page.evaluate(
+            """() => [...document.querySelectorAll('.sphx-glr-script-out pre')]
+                 .filter(pre => pre.textContent.includes('cbfdocs run'))
+                 .filter(pre => pre.scrollWidth > pre.clientWidth + 1)
+                 .map(pre => pre.textContent.slice(0, 60))"""
+        )
+        assert not cut, f"{rel} at {size['width']} px: output runs out of its box: {cut[:3]}"
+    finally:
+        page.close()
+
+
+_COURSE_TITLE = re.compile(r"^(Theory \d+|Demo \d+|Appendix) · ")
+
+
+def test_course_pages_are_tagged(visit: Any) -> None:
+    """Sidebar, browser tab and Prev/Next say "Theory N ·" / "Demo N ·" (issue 23, item 11)."""
+    page = visit("theory/hocbf.html").page
+    assert page.title().startswith("Theory 2 · "), page.title()
+    links = page.evaluate(
+        "() => [...document.querySelectorAll('.bd-sidebar-primary nav a')]"
+        ".map(a => a.textContent.trim())"
+    )
+    course = [t for t in links if _COURSE_TITLE.match(t)]
+    assert len(course) >= 10, f"sidebar entries not tagged: {links[:12]}"
+    assert any(t.startswith("Demo 2 · ") for t in links)
+    following = page.locator(".prev-next-area a.right-next").inner_text()
+    assert "Demo 2 · " in following, following
+    demo = visit("auto_examples/plot_double_integrator_hocbf.html").page
+    assert demo.title().startswith("Demo 2 · "), demo.title()
+
+
+@pytest.mark.parametrize("rel", _params(MATH_PAGES, "home or theory page"))
+def test_phone_long_equations_show_that_they_scroll(phone: Any, base_url: str, rel: str) -> None:
+    """At 390 px a display equation wider than its box scrolls, with a shadow at the edge
+    as the cue (issue 23, item 13)."""
+    page = _open(phone, base_url, rel)
+    try:
+        page.wait_for_timeout(200)
+        boxes = page.evaluate(
+            """() => [...document.querySelectorAll('article div.math')].map(box => {
+              const style = getComputedStyle(box);
+              return {wide: box.scrollWidth > box.clientWidth + 1,
+                      scrolls: ['auto', 'scroll'].includes(style.overflowX),
+                      cue: style.backgroundImage.includes('gradient'),
+                      text: box.textContent.slice(0, 40)};
+            })"""
+        )
+        wide = [b for b in boxes if b["wide"]]
+        bad = [b["text"] for b in wide if not (b["scrolls"] and b["cue"])]
+        assert not bad, f"{rel}: equations clipped with no cue: {bad[:3]}"
+    finally:
+        page.close()
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_explorer_has_a_caption_one_clock_and_its_own_time_axis(visit: Any, rel: str) -> None:
+    """A caption says what to look at, the slider and the scene show the same time, and
+    the time axes end where the shown run ends (issue 23, item 17)."""
+    page = visit(rel).page
+    name = _explorer_name(page)
+    title = page.evaluate("() => Bokeh.documents[0].get_model_by_name('explorer-title').text")
+    assert "cbfdocs-caption" in title, f"{rel}: the explorer has no caption"
+    state = _set_time(page, name, 0.37)
+    frame_time = page.evaluate(
+        "n => { const ex = window.cbfdocsExplorer.instances[n]; return ex.t[ex.frame]; }", name
+    )
+    assert state["slider"] == pytest.approx(frame_time, abs=1e-9), (
+        f"{rel}: slider {state['slider']} but the scene shows t = {frame_time}"
+    )
+    end = page.evaluate(
+        "n => { const ex = window.cbfdocsExplorer.instances[n];"
+        " const r = ex.models instanceof Map ? ex.models.get('x_range') : ex.models['x_range'];"
+        " return [r.end, ex.t[ex.t.length - 1]]; }",
+        name,
+    )
+    assert end[0] == pytest.approx(end[1]), f"{rel}: time axis ends at {end[0]}, run at {end[1]}"
+
+
+@pytest.mark.parametrize("size", WIDTHS)
+def test_one_search_box_and_design_notes_under_about(
+    request: Any, context: Any, base_url: str, size: dict[str, int]
+) -> None:
+    """One visible way to search per page; the design notes sit under "About" (item 22)."""
+    page = _open(_device(request, size, context), base_url, "theory/hocbf.html", size)
+    try:
+        visible = page.evaluate(
+            """() => [...document.querySelectorAll(
+                 'form.bd-search, .search-button-field, button.search-button, .search-button')]
+               .filter(el => { const r = el.getBoundingClientRect();
+                               return r.width > 0 && r.height > 0
+                                 && getComputedStyle(el).visibility !== 'hidden'; })
+               .map(el => el.className)"""
+        )
+        assert len(visible) == 1, f"{size['width']} px: {len(visible)} search boxes: {visible}"
+    finally:
+        page.close()
+    home = _open(context, base_url, "index.html", DESKTOP)
+    try:
+        captions = home.evaluate(
+            "() => [...document.querySelectorAll('.bd-sidebar-primary p.caption, "
+            ".bd-sidebar-primary .caption-text')].map(e => e.textContent.trim())"
+        )
+        assert "About" in captions, captions
+        about = home.evaluate(
+            """() => {
+                 const caps = [...document.querySelectorAll('.bd-sidebar-primary p.caption')];
+                 const about = caps.find(c => c.textContent.trim() === 'About');
+                 const list = about && about.nextElementSibling;
+                 return list ? [...list.querySelectorAll('a')].map(a => a.textContent) : []; }"""
+        )
+        assert any("How this site is built" in a or "design" in a.lower() for a in about), about
+    finally:
+        home.close()
