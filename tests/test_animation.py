@@ -75,3 +75,31 @@ def test_canvas_writer_falls_back_to_savefig_at_another_resolution(run, tmp_path
     anim.save(path, writer=VIDEO_WRITER, dpi=anim._fig.dpi / 2)
     plt.close(anim._fig)
     assert path.stat().st_size > 0
+
+
+def test_side_legend_stays_inside_the_frame():
+    """A legend beside a scene that fills the frame's width is not cut off (issue 23)."""
+    import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
+
+    from cbfdocs.viz.style import side_legend
+
+    fig = plt.figure(figsize=(8.0, 5.0), dpi=120)
+    ax = fig.add_axes((0.085, 0.27, 0.905, 0.66))
+    handles = [Line2D([], [], color="C0"), Line2D([], [], color="C1")]
+    legend = side_legend(ax, handles, ["true drift f(x)", "learned Φ(x, θ̂) (a long label)"])
+    fig.canvas.draw()
+    box = legend.get_window_extent()
+    assert box.x1 <= fig.bbox.x1 and box.x0 >= ax.get_window_extent().x1
+    plt.close(fig)
+
+
+def test_playback_speed_is_simulated_seconds_per_video_second():
+    import numpy as np
+
+    from cbfdocs.viz.animation import playback_speed
+
+    t = np.arange(0, 10.01, 0.01)  # 10 s in 1001 rows
+    frames = np.linspace(0, 1000, 41).round().astype(int)  # 41 frames: 2.5 s at 16 fps
+    assert playback_speed(t, frames, 16) == pytest.approx(4.0)
+    assert playback_speed(t, frames[:1], 16) == 1.0

@@ -1042,3 +1042,30 @@ def test_one_search_box_and_design_notes_under_about(
         assert any("How this site is built" in a or "design" in a.lower() for a in about), about
     finally:
         home.close()
+
+
+def test_search_fetches_only_the_pages_it_shows(visit: Any) -> None:
+    """A search fetches the pages of the results on screen, each once, not all of them;
+    snippets spell simple math instead of leaving gaps (issue 23, item 18)."""
+    v = visit("search.html?q=barrier")
+    page = v.page
+    page.wait_for_function("() => document.querySelectorAll('#search-results li').length >= 30")
+    page.wait_for_function(
+        "() => document.querySelectorAll('#search-results li p.context').length >= 5"
+    )
+    page.wait_for_timeout(500)
+    results = page.locator("#search-results li").count()
+    fetched = [
+        u
+        for u in v.requests
+        if urlsplit(u).path.endswith(".html") and not urlsplit(u).path.endswith("search.html")
+    ]
+    assert len(fetched) == len(set(fetched)), "a page was fetched twice"
+    assert len(fetched) < min(results, 40), f"{len(fetched)} pages fetched for {results} results"
+    spelled = page.evaluate("() => window.cbfdocsSearch.texToText('\\\\alpha h(x) \\\\ge 0')")
+    assert spelled == "α h(x) ≥ 0"
+    assert page.evaluate("() => window.cbfdocsSearch.texToText('\\\\begin{bmatrix} a')") is None
+    page.mouse.wheel(0, 40_000)  # further results load their snippets as they come into view
+    page.wait_for_timeout(1500)
+    later = [u for u in v.requests if urlsplit(u).path.endswith(".html")]
+    assert len(later) > len(fetched) + 1 or results <= len(fetched), "scrolling loads nothing"

@@ -19,6 +19,7 @@ __all__ = [
     "RowOverlay",
     "animate",
     "frame_indices",
+    "playback_speed",
     "view_limits",
 ]
 
@@ -184,10 +185,11 @@ def animate(
         zorder=10,
     )
     draw_extra = overlay(ax, xlim, ylim) if overlay is not None else None
+    speed = playback_speed(traj.t, frames, fps)
 
     def draw(k: int) -> list:
         changed = renderer.update(scene_at(traj, int(k)))
-        clock.set_text(f"t = {traj.t[int(k)]:5.2f} s")
+        clock.set_text(f"t = {traj.t[int(k)]:5.2f} s  ({speed:.2g}× speed)")
         cursor.set_xdata([traj.t[int(k)]] * 2)
         changed += [clock, cursor]
         return changed + (draw_extra(int(k)) if draw_extra is not None else [])
@@ -198,6 +200,32 @@ def animate(
         moving += draw_extra(int(frames[0]))
     _freeze_background(fig, moving)
     return FuncAnimation(fig, draw, frames=frames, interval=1000 / fps, blit=False, repeat=True)
+
+
+def playback_speed(t: Any, frames: Any, fps: int) -> float:
+    """Simulated seconds per second of video: the speed the clock names.
+
+    Parameters
+    ----------
+    t : array_like
+        Times of the trajectory's rows (s).
+    frames : array_like of int
+        The rows shown, one per video frame.
+    fps : int
+        Frames per second of the video.
+
+    Returns
+    -------
+    float
+        For example 4.0: the video plays four times faster than the run.
+    """
+    import numpy as np
+
+    rows = np.asarray(frames, dtype=int)
+    if rows.size < 2:
+        return 1.0
+    times = np.asarray(t, dtype=float)
+    return float((times[rows[-1]] - times[rows[0]]) * fps / (rows.size - 1))
 
 
 def _freeze_background(fig: Any, moving: list[Any]) -> None:

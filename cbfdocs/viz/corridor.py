@@ -28,7 +28,7 @@ from ..status import SafetyStatus
 from .animation import animate
 from .explorer import RegionLayer
 from .scene import OBSTACLE_COLOR, Scene, scene_from_trajectory
-from .style import SCENE_STYLE
+from .style import SCENE_STYLE, side_legend
 
 __all__ = [
     "BRANCH_COLOR",
@@ -111,14 +111,7 @@ class CorridorOverlay:
             ]
             handles = [h for h, _ in kept] + handles
             labels = [text for _, text in kept] + labels
-        self.ax.legend(
-            handles=handles,
-            labels=labels,
-            loc="upper left",
-            bbox_to_anchor=(1.01, 1.0),
-            fontsize=SCENE_STYLE.legend_fontsize,
-            frameon=False,
-        )
+        side_legend(self.ax, handles, labels)
 
     def update(self, wall: np.ndarray, gates: np.ndarray, largest: int | None) -> list[Artist]:
         """Show a wall ``(x_wall, eps)``, its gates ``(y_i, w_i)`` and the largest component.

@@ -29,7 +29,7 @@ from .explorer import ArrowLayer
 from .fields import ESTIMATE_COLOR, FIELD_COLOR
 from .panels import plot_status_band, stacked_panels
 from .scene import ROBOT_RADIUS
-from .style import COMPARISON_COLORS, SCENE_STYLE
+from .style import COMPARISON_COLORS, SCENE_STYLE, side_legend
 
 __all__ = [
     "LEARNED_COLOR",
@@ -144,14 +144,7 @@ class DriftOverlay:
         if first is not None:
             handles = list(first.legend_handles) + handles
             labels = [text.get_text() for text in first.get_texts()] + labels
-        self.ax.legend(
-            handles=handles,
-            labels=labels,
-            loc="upper left",
-            bbox_to_anchor=(1.01, 1.0),
-            fontsize=SCENE_STYLE.legend_fontsize,
-            frameon=False,
-        )
+        side_legend(self.ax, handles, labels)
 
     def update(
         self,

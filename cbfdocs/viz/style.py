@@ -18,7 +18,7 @@ from typing import Any
 
 from ..status import SafetyStatus
 
-__all__ = ["COMPARISON_COLORS", "SCENE_STYLE", "Layer", "SceneStyle"]
+__all__ = ["COMPARISON_COLORS", "SCENE_STYLE", "Layer", "SceneStyle", "side_legend"]
 
 
 @dataclass(frozen=True)
@@ -164,3 +164,45 @@ COMPARISON_COLORS: tuple[str, ...] = (
     "#56b4e9",  # sky blue
     "#c51b7d",  # magenta
 )
+
+
+def side_legend(ax: Any, handles: list[Any], labels: list[str], room: float = 0.25) -> Any:
+    """A legend beside the axes, on the right, that stays inside the figure.
+
+    An animation's scene fills the frame's width, so a legend anchored just outside it
+    was cut off by the frame (demo 4's true and learned drift could not be told apart).
+    When the axes reach into the right ``room`` of the figure, they give it up first.
+
+    Parameters
+    ----------
+    ax : matplotlib.axes.Axes
+        The scene.
+    handles : list of matplotlib artists
+        Legend handles.
+    labels : list of str
+        Their labels.
+    room : float, optional
+        Share of the figure's width the legend needs.
+
+    Returns
+    -------
+    matplotlib.legend.Legend
+        The legend.
+    """
+    legend = ax.legend(
+        handles=handles,
+        labels=labels,
+        loc="upper left",
+        bbox_to_anchor=(1.01, 1.0),
+        fontsize=SCENE_STYLE.legend_fontsize,
+        frameon=False,
+    )
+    fig = ax.figure
+    renderer = fig.canvas.get_renderer()
+    need = legend.get_window_extent(renderer).width / fig.bbox.width + 0.02
+    box = ax.get_position(original=True)
+    if box.x1 > 1.0 - max(need, room):
+        right = 1.0 - max(need, room)
+        width = max(right - box.x0, 0.3 * box.width)
+        ax.set_position((box.x0, box.y0, width, box.height))
+    return legend
