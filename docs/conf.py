@@ -52,6 +52,7 @@ extensions = [
     "explorer_embed",
     "details",
     "course_titles",  # "Theory 3 · ...", "Demo 3 · ..." in the sidebar, Prev/Next and search
+    "page_numbers",  # exercises, theorems and figures numbered per page
 ]
 
 templates_path = ["_templates"]

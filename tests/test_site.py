@@ -1069,3 +1069,14 @@ def test_search_fetches_only_the_pages_it_shows(visit: Any) -> None:
     page.wait_for_timeout(1500)
     later = [u for u in v.requests if urlsplit(u).path.endswith(".html")]
     assert len(later) > len(fetched) + 1 or results <= len(fetched), "scrolling loads nothing"
+
+
+@pytest.mark.parametrize("rel", _params(_pages("theory/*.html"), "theory page"))
+def test_exercises_and_theorems_are_numbered_per_page(site: Path, rel: str) -> None:
+    """Each page's exercises (and definitions, theorems) start at 1 (issue 23, item 14)."""
+    text = (site / rel).read_text(encoding="utf-8")
+    for kind in ("Exercise", "Definition", "Theorem", "Lemma", "Proposition"):
+        pattern = rf'class="caption-number">\s*{kind} (\d+)\b'
+        numbers = [int(n) for n in re.findall(pattern, text)]
+        if numbers:
+            assert min(numbers) == 1, f"{rel}: the first {kind.lower()} is {min(numbers)}"
