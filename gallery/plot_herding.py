@@ -44,7 +44,7 @@ from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
 from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, numeric
-from cbfdocs.viz.herding import explorer_herd
+from cbfdocs.viz.herding import explorer_herd, herd_overlay
 from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
 
@@ -77,58 +77,6 @@ explorer.publish()
 # :math:`P`), and each dog carries a dotted circle of radius :math:`\sqrt{k_r/s_g}`:
 # inside it, that dog alone pushes a sheep faster than the sheep's pull towards its
 # goal.
-
-
-def herd_overlay(traj, n_dogs, radius):
-    """Sheep in blue and the dogs' repulsion radii, for :func:`cbfdocs.viz.animate`."""
-    from matplotlib.collections import EllipseCollection
-
-    def build(ax, xlim, ylim):
-        common = dict(
-            units="xy", offsets=np.zeros((0, 2)), offset_transform=ax.transData
-        )
-        sheep = EllipseCollection(
-            [], [], [], facecolors=COMPARISON_COLORS[0], zorder=8, **common
-        )
-        rings = EllipseCollection(
-            [],
-            [],
-            [],
-            facecolors="none",
-            edgecolors="#555555",
-            linestyles=":",
-            linewidths=1.0,
-            zorder=4,
-            **common,
-        )
-        ax.add_collection(sheep)
-        ax.add_collection(rings)
-        ax.text(
-            0.99,
-            0.01,
-            "blue: sheep · dotted: repulsion radius √(k_r/s_g)",
-            transform=ax.transAxes,
-            ha="right",
-            va="bottom",
-            fontsize=9,
-            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
-        )
-
-        def draw(k):
-            x = traj.x[k]
-            inside = traj.extras["zone_distance"][k] < 0
-            size = np.full(len(x) - n_dogs, 0.12)
-            sheep.set_offsets(x[n_dogs:])
-            sheep.set_widths(size), sheep.set_heights(size), sheep.set_angles(0 * size)
-            sheep.set_edgecolors(np.where(inside, SafetyStatus.VIOLATED.color, "black"))
-            ring = np.full(n_dogs, 2 * radius)
-            rings.set_offsets(x[:n_dogs])
-            rings.set_widths(ring), rings.set_heights(ring), rings.set_angles(0 * ring)
-            return [sheep, rings]
-
-        return draw
-
-    return build
 
 
 config = HerdingConfig()

@@ -1,18 +1,27 @@
-"""Demo 8 in the in-page explorer: the dogs marked apart from the sheep.
+"""Drawing demo 8: the dogs apart from the sheep, in the mp4 and in the in-page explorer.
 
 The runs store the agents dogs first (``x[:n_dogs]``, see
-:class:`~cbfdocs.scenarios.herding.HerdingScenario`); the explorer draws the dogs with a
-dark rim and the sheep smaller, both coloured by status (a sheep turns red inside the
-protected zone).
+:class:`~cbfdocs.scenarios.herding.HerdingScenario`). In the videos the sheep are blue
+discs over their status disc (a red rim: inside the zone) and each dog carries a dotted
+circle of its repulsion radius (:func:`herd_overlay`); the explorer draws the dogs with a
+dark rim and the sheep smaller, both coloured by status (:func:`explorer_herd`).
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
-from ..sim import Trajectory
+import numpy as np
 
-__all__ = ["SHEEP_SCALE", "explorer_herd"]
+from ..sim import Trajectory
+from ..status import SafetyStatus
+from .style import COMPARISON_COLORS
+
+__all__ = ["SHEEP_CAPTION", "SHEEP_SCALE", "explorer_herd", "herd_overlay"]
+
+#: The videos' key to the sheep and the dogs' circles.
+SHEEP_CAPTION = "blue: sheep · dotted: repulsion radius √(k_r/s_g)"
 
 #: Size of a sheep relative to a dog in the explorer's scene.
 SHEEP_SCALE = 0.7
@@ -44,3 +53,81 @@ def explorer_herd(scenario: Any, traj: Trajectory) -> list[Any]:
             others_scale=SHEEP_SCALE,
         )
     ]
+
+
+def herd_overlay(
+    traj: Trajectory, n_dogs: int, radius: float
+) -> Callable[[Any, tuple[float, float], tuple[float, float]], Callable[[int], list[Any]]]:
+    r"""The ``overlay`` of :func:`cbfdocs.viz.animate` for a run of demo 8.
+
+    Parameters
+    ----------
+    traj : Trajectory
+        A run of :class:`~cbfdocs.scenarios.herding.HerdingScenario`.
+    n_dogs : int
+        Number of dogs (the first agents).
+    radius : float
+        Repulsion radius drawn around each dog, :math:`\sqrt{k_r/s_g}` (m): inside it, one
+        dog pushes a sheep faster than the sheep's pull towards its goal.
+
+    Returns
+    -------
+    callable
+        ``overlay(ax, xlim, ylim)`` returning the row drawer.
+    """
+    from matplotlib.collections import EllipseCollection
+
+    def build(
+        ax: Any, xlim: tuple[float, float], ylim: tuple[float, float]
+    ) -> Callable[[int], list[Any]]:
+        common: dict[str, Any] = {
+            "units": "xy",
+            "offsets": np.zeros((0, 2)),
+            "offset_transform": ax.transData,
+        }
+        sheep = EllipseCollection([], [], [], facecolors=COMPARISON_COLORS[0], zorder=8, **common)
+        rings = EllipseCollection(
+            [],
+            [],
+            [],
+            facecolors="none",
+            edgecolors="#555555",
+            linestyles=":",
+            linewidths=1.0,
+            zorder=4,
+            **common,
+        )
+        ax.add_collection(sheep)
+        ax.add_collection(rings)
+        # The key sits in the top right corner of the scene, clear of the x ticks.
+        ax.text(
+            0.99,
+            0.98,
+            SHEEP_CAPTION,
+            transform=ax.transAxes,
+            ha="right",
+            va="top",
+            fontsize=9,
+            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
+            zorder=10,
+        )
+
+        def draw(k: int) -> list[Any]:
+            x = np.asarray(traj.x[k])
+            inside = np.asarray(traj.extras["zone_distance"][k]) < 0
+            size = np.full(len(x) - n_dogs, 0.12)
+            sheep.set_offsets(x[n_dogs:])
+            sheep.set_widths(size)
+            sheep.set_heights(size)
+            sheep.set_angles(0 * size)
+            sheep.set_edgecolor(list(np.where(inside, SafetyStatus.VIOLATED.color, "black")))
+            ring = np.full(n_dogs, 2 * radius)
+            rings.set_offsets(x[:n_dogs])
+            rings.set_widths(ring)
+            rings.set_heights(ring)
+            rings.set_angles(0 * ring)
+            return [sheep, rings]
+
+        return draw
+
+    return build

@@ -2,8 +2,8 @@
 
 A demo's theory page and its gallery page have near-twin titles ("RISE observer: ..."),
 and the sidebar, the Prev/Next buttons, the browser tab and the search results show only
-the title. This extension prefixes the titles Sphinx uses for those (``env.titles`` and
-``env.longtitles``), not the page's own heading, from the order of the course's toctree
+the title. This extension prefixes the titles Sphinx uses for those (``env.titles``,
+``env.longtitles`` and the first entry of ``env.tocs``), not the page's own heading, from the order of the course's toctree
 (``theory/index``): the theory pages before a gallery page belong to that demo, and its
 gallery page is "Demo N"; pages after the last demo are the appendix.
 """
@@ -65,6 +65,12 @@ def tag_titles(app: Sphinx, env: BuildEnvironment) -> list[str]:
         for titles in (env.titles, env.longtitles):
             if doc in titles:
                 _tag_title(titles[doc], tag)
+        # The sidebar's entry of a page is the first link of the page's own table of
+        # contents (its title), not env.titles.
+        toc = env.tocs.get(doc)
+        first = next(iter(toc.findall(nodes.reference)), None) if toc is not None else None
+        if first is not None:
+            _tag_title(first, tag)
     return []
 
 
