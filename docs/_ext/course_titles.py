@@ -1,11 +1,12 @@
 """Tag the course's pages with where they stand: "Theory 3 · ...", "Demo 3 · ...".
 
-A demo's theory page and its gallery page have near-twin titles ("RISE observer: ..."),
-and the sidebar, the Prev/Next buttons, the browser tab and the search results show only
-the title. This extension prefixes the titles Sphinx uses for those (``env.titles``,
-``env.longtitles`` and the first entry of ``env.tocs``), not the page's own heading, from the order of the course's toctree
-(``theory/index``): the theory pages before a gallery page belong to that demo, and its
-gallery page is "Demo N"; pages after the last demo are the appendix.
+A demo's theory page and its gallery page have near-twin titles ("RISE observer: ..."), and
+the sidebar, the Prev/Next buttons, the browser tab and the search results show only the
+title. This extension prefixes the titles Sphinx uses for those (``env.titles``,
+``env.longtitles`` and the first entry of ``env.tocs``), not the page's own heading, from
+the order of the course's toctree (``theory/index``): the theory pages before a gallery page
+belong to that demo, and its gallery page is "Demo N"; pages after the last demo are the
+appendix.
 """
 
 from __future__ import annotations
