@@ -71,6 +71,10 @@ exclude_patterns = [
     ".DS_Store",
 ]
 nitpicky = True  # same as -n; keeps `make html` as strict as CI
+# Each gallery script draws its own thumbnail while it runs (cbfdocs.viz.thumbnail); a build
+# that does not run the scripts (html-noplot on a fresh clone) has none yet and shows the
+# default one. tests/test_site.py checks that a full build wrote every thumbnail.
+suppress_warnings = ["sphinx_gallery.thumbnail"]
 
 # -- MyST and notebooks ---------------------------------------------------------------------------
 

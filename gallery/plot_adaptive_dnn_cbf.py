@@ -67,6 +67,7 @@ from cbfdocs.viz.explorer import Explorer, choice
 from cbfdocs.viz.panels import plot_min_h
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 STEPS = 240
 explorer = Explorer.from_grid(
@@ -116,6 +117,8 @@ metrics = robot.metrics(run)
 assert robot.net.n_params == 354 and config.loss == ((9.0, 10.0),)  # as the text says
 # sphinx_gallery_end_ignore
 anim = animate_adaptive(run, max_frames=100, title="Adaptive DNN-CBF (river drift)")
+save_thumbnail(anim, "adaptive_dnn", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_adaptive_dnn.png"
 
 # %%
 # The run in the middle of its feedback loss, with the path so far. The guaranteed
@@ -164,7 +167,6 @@ for key in (
 assert metrics["violations"] == 0 and metrics["predictor_bound_violations"] == 0
 # sphinx_gallery_end_ignore
 
-# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # Learning over time

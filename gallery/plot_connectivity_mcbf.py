@@ -60,6 +60,7 @@ from cbfdocs.sim import simulate
 from cbfdocs.viz.explorer import Explorer, choice, config_choice, numeric
 from cbfdocs.viz.network import explorer_network
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 FILTERS = ("mcbf", "scalar-lambda2", "seed-eigenstep")
 NAMES = {"mcbf": "matrix CBF", "scalar-lambda2": "scalar λ2 CBF"}
@@ -113,6 +114,8 @@ scenario = ConnectivityScenario(ConnectivityConfig(**ONG2025_PRESET))
 anim = scenario.animation(
     runs["mcbf"], max_frames=100, title="Matrix CBF: the leader pulls, the team follows"
 )
+save_thumbnail(anim, "connectivity", telling_row(runs["mcbf"]))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_connectivity.png"
 metrics = {}
 for name, traj in runs.items():
     config = ConnectivityConfig(**{**ONG2025_PRESET, "filter": name})

@@ -53,6 +53,7 @@ from cbfdocs.viz.explorer import Explorer, config_choice, numeric
 from cbfdocs.viz.panels import plot_status_band, stacked_panels
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 explorer = Explorer.from_grid(
     "double-integrator",
@@ -88,6 +89,8 @@ robot = DoubleIntegratorHOCBF(config)
 run = simulate(robot, steps=750)
 metrics = robot.metrics(run)
 anim = animate(run, title="HOCBF double integrator, default layout")
+save_thumbnail(anim, "hocbf", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_hocbf.png"
 
 # %%
 # The whole run, and its numbers: the smallest :math:`h_0` and :math:`h_1` over the run,
@@ -240,7 +243,6 @@ for ax, u_max in zip(axes, (4.0, 0.6), strict=True):
         f"u_max = {u_max:g} m/s²: {m['infeasible_steps']} infeasible", fontsize=10
     )
 fig.tight_layout()
-# sphinx_gallery_thumbnail_number = 5
 edge_anim = animate(
     edge_runs[0.6][0],
     max_frames=90,

@@ -47,6 +47,7 @@ from cbfdocs.viz.explorer import Explorer, numeric
 from cbfdocs.viz.herding import explorer_herd, herd_overlay
 from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 explorer = Explorer.from_grid(
     "herding",
@@ -90,6 +91,8 @@ anim = animate(
     title="Protect: 2 dogs, 4 sheep",
     overlay=herd_overlay(run, config.n_dogs, reach),
 )
+save_thumbnail(anim, "herding", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_herding.png"
 print(
     metrics_table(
         metrics,
@@ -129,7 +132,6 @@ for ax in axes:
     ax.legend(fontsize=9, loc="upper right")
 fig.tight_layout()
 
-# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # Success rate against the number of dogs and sheep

@@ -57,6 +57,7 @@ from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, choice
 from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 BLUE, BROWN, BLACK, OLIVE = COMPARISON_COLORS[:4]
 
@@ -101,6 +102,8 @@ swap = MultiAgentScenario(MultiAgentConfig())
 run = simulate(swap, steps=600)
 metrics = swap.metrics(run)
 anim = animate(run, max_frames=90, title="Circle swap, 10 agents, decentralised filter")
+save_thumbnail(anim, "multi_agent", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_multi_agent.png"
 print(
     metrics_table(
         metrics,
@@ -210,7 +213,6 @@ for ax in axes:
     ax.legend(fontsize=9, loc="upper right")
 fig.tight_layout()
 
-# sphinx_gallery_thumbnail_number = 3
 
 # %%
 # Centralised, decentralised and CBF Lab's form on the same runs

@@ -78,6 +78,7 @@ from cbfdocs.viz.panels import plot_modification, plot_status_band, stacked_pane
 from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS, SCENE_STYLE
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 SLIDE = {"start": (-3.0, 0.9), "goal": (3.0, 0.0), "nominal": "straight"}
 BLOCKED = {"gates": ((-1.7, 0.9), (1.7, 0.9))}
@@ -139,6 +140,8 @@ metrics = robot.metrics(run)
 anim = animate_corridor(
     run, max_frames=120, title="Indefinite MCBF filter (default layout)"
 )
+save_thumbnail(anim, "or_corridor", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_or_corridor.png"
 
 # %%
 # The whole run and its numbers: the smallest :math:`\lambda_{\max}(H)` over the run
@@ -178,7 +181,6 @@ print(
 )
 print(f"{'multiplicity_instants':26s} {np.round(metrics['multiplicity_instants'], 3)}")
 
-# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # Every component over time

@@ -46,6 +46,7 @@ from cbfdocs.viz import animate, plot_metrics
 from cbfdocs.viz.explorer import Explorer, goal_picker, numeric
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS, SCENE_STYLE
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 GOALS = [
     (4.5, 0.2),
@@ -85,6 +86,8 @@ robot = PointRobot(config)
 run = simulate(robot, steps=400)
 metrics = robot.metrics(run)
 anim = animate(run, title="CBF-QP point robot, default layout")
+save_thumbnail(anim, "point_robot", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_point_robot.png"
 
 # %%
 # The whole run at a glance, and the numbers behind the claims on this page: the
@@ -108,7 +111,6 @@ print(f"largest ‖u − u_nom‖      {metrics['max_modification']:.3f} m/s")
 print(f"mean ‖u − u_nom‖         {metrics['mean_modification']:.3f} m/s")
 print(f"deadlock resolutions     {metrics['deadlocks_resolved']}")
 
-# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # The four metrics over time

@@ -63,6 +63,7 @@ from cbfdocs.viz.fields import (
 from cbfdocs.viz.panels import plot_min_h
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS, SCENE_STYLE
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 explorer = Explorer.from_grid(
     "rise-observer",
@@ -112,6 +113,8 @@ metrics = robot.metrics(run)
 anim = animate_disturbed(
     run, robot.disturbance, title="RISE observer + vector CBF (observer-aided filter)"
 )
+save_thumbnail(anim, "rise_observer", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_rise_observer.png"
 
 # %%
 # The run at its closest approach to an obstacle once the vortex is on, with the path so
@@ -241,7 +244,6 @@ axes[1].set_xlabel("time (s)")
 axes[1].set_ylim(-0.5, 3.0)
 axes[1].legend(fontsize=9)
 
-# sphinx_gallery_thumbnail_number = 4
 
 # %%
 # Why gamma_i must be class-K

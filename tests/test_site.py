@@ -1080,3 +1080,20 @@ def test_exercises_and_theorems_are_numbered_per_page(site: Path, rel: str) -> N
         numbers = [int(n) for n in re.findall(pattern, text)]
         if numbers:
             assert min(numbers) == 1, f"{rel}: the first {kind.lower()} is {min(numbers)}"
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_thumbnail_is_the_demo_scene(site: Path, rel: str) -> None:
+    """Each demo's gallery thumbnail is the scene its script drew on purpose (issue 23,
+    item 16), not a shrunk figure."""
+    import re as _re
+
+    script = ROOT / "gallery" / (Path(rel).stem + ".py")
+    match = _re.search(r"sphinx_gallery_thumbnail_path = \"(.+?)\"", script.read_text("utf-8"))
+    assert match, f"{script.name} does not choose its thumbnail"
+    source = ROOT / "docs" / match.group(1)
+    assert source.is_file(), f"{script.name}: the build did not write {source.name}"
+    thumb = site / "_images" / f"sphx_glr_{Path(rel).stem}_thumb.png"
+    if not thumb.is_file():
+        thumb = ROOT / "docs" / "auto_examples" / "images" / "thumb" / thumb.name
+    assert thumb.is_file() and thumb.stat().st_mtime >= source.stat().st_mtime - 1
