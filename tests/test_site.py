@@ -1097,3 +1097,34 @@ def test_thumbnail_is_the_demo_scene(site: Path, rel: str) -> None:
     if not thumb.is_file():
         thumb = ROOT / "docs" / "auto_examples" / "images" / "thumb" / thumb.name
     assert thumb.is_file() and thumb.stat().st_mtime >= source.stat().st_mtime - 1
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_demo_page_loads_what_it_uses(visit: Any, site: Path, rel: str) -> None:
+    """A demo page loads no icon script (1.56 MB) and stays within 4 MB in all, its own
+    content, the theme, MathJax and BokehJS together; its icons still draw (item 20)."""
+    v = visit(rel)
+    page = v.page
+    assert not [u for u in v.requests if "fontawesome.js" in u], "fontawesome.js is loaded"
+    total = 0
+    for url in set(v.requests):
+        path = SITE / unquote(urlsplit(url).path).lstrip("/")
+        if path.is_file():
+            total += path.stat().st_size
+    assert total <= 4 * 2**20, f"{rel}: {total / 2**20:.2f} MB loaded"
+    icon = page.evaluate(
+        """() => { const i = document.querySelector('.article-header-buttons .fa-download,'
+                     + ' .article-header-buttons i[class*="fa-"]');
+                   if (!i) return null;
+                   const s = getComputedStyle(i, '::before');
+                   return {font: getComputedStyle(i).fontFamily, content: s.content,
+                           width: i.getBoundingClientRect().width}; }"""
+    )
+    assert icon is not None, f"{rel}: no theme icon found"
+    assert "Font Awesome" in icon["font"] and icon["content"] not in ("none", "normal", ""), icon
+    assert icon["width"] > 0, icon
+    fonts = page.evaluate(
+        "() => document.fonts.ready.then(() => [...document.fonts]"
+        ".filter(f => f.family.includes('Font Awesome')).map(f => f.status))"
+    )
+    assert "loaded" in fonts, f"{rel}: the icon font did not load: {fonts}"
