@@ -1128,3 +1128,53 @@ def test_demo_page_loads_what_it_uses(visit: Any, site: Path, rel: str) -> None:
         ".filter(f => f.family.includes('Font Awesome')).map(f => f.status))"
     )
     assert "loaded" in fonts, f"{rel}: the icon font did not load: {fonts}"
+
+
+@pytest.mark.parametrize("rel", _params(DEMO_PAGES, "gallery demo page"))
+def test_demo_page_opens_with_what_to_try(visit: Any, rel: str) -> None:
+    """Right after its explorer a demo page says what to try; the build's running time is
+    not shown (issue 23, item 21)."""
+    page = visit(rel).page
+    following = page.evaluate(
+        """() => { const ex = document.querySelector('article .cbfdocs-explorer');
+             const out = []; let el = ex;
+             while (el && out.length < 3) {
+               const up = el.parentElement;
+               el = el.nextElementSibling || (up && up.nextElementSibling);
+               if (el && el.textContent.trim()) out.push(el.textContent.trim().slice(0, 40));
+             }
+             return out; }"""
+    )
+    assert any(t.startswith("Try it") for t in following), f"{rel}: after the explorer {following}"
+    timing = page.locator(".sphx-glr-timing")
+    assert timing.count() == 0 or not timing.first.is_visible(), f"{rel}: running time shown"
+
+
+def test_multi_agent_scene_fits_each_run(visit: Any) -> None:
+    """The scene's view follows the layout shown, and goal stars leave the agents visible
+    (issue 23, item 15)."""
+    rel = "auto_examples/plot_multi_agent.html"
+    if not (SITE / rel).is_file():
+        pytest.skip(f"no {rel}")
+    page = visit(rel).page
+    name = _explorer_name(page)
+    view = (
+        "() => { const f = Bokeh.documents[0].get_model_by_name('scene');"
+        " return [f.x_range.start, f.x_range.end, f.y_range.start, f.y_range.end]; }"
+    )
+    swap = page.evaluate(view)
+    params = _state(page, name)["parameters"]
+    layout = next(i for i, p in enumerate(params) if p["name"] == "scenario")
+    labels = _labels(page, name)[layout]
+    page.evaluate(
+        "i => { Bokeh.documents[0].get_model_by_name('param-scenario').active = i; }",
+        labels.index("shepherding"),
+    )
+    pen = page.evaluate(view)
+    assert (swap[1] - swap[0]) < 0.8 * (pen[1] - pen[0]), f"swap {swap} in the pen's {pen}"
+    size = page.evaluate(
+        "() => Bokeh.documents[0].get_model_by_name('scene').renderers"
+        ".filter(r => r.glyph && r.glyph.marker && r.glyph.marker.value === 'star')"
+        ".map(r => r.glyph.size.value)"
+    )
+    assert size and max(size) <= 12, f"goal stars of {size} px cover the agents"
