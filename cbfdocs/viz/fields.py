@@ -305,7 +305,7 @@ def plot_observer_metrics(traj: Trajectory, title: str = "") -> Figure:
     matplotlib.figure.Figure
         Five panels sharing the time axis.
     """
-    fig, axes = stacked_panels([2, 2, 2.4, 0.8, 1.4], figsize=(7.5, 9.5), hspace=0.5)
+    fig, axes = stacked_panels([2, 2, 2.4, 0.8, 1.4], figsize=(7.5, 10.5), hspace=0.75)
     d, d_hat, t = traj.extras["d"], traj.extras["d_hat"], traj.t
     plot_estimate_norms(axes[0], traj)
     for i, (name, style) in enumerate((("x", "-"), ("y", "--"))):
@@ -318,9 +318,25 @@ def plot_observer_metrics(traj: Trajectory, title: str = "") -> Figure:
     plot_error_bound(axes[2], traj)
     plot_status_band(axes[3], traj)
     plot_active_constraints(axes[4], traj)
+    # Every legend above its panel, none over the curves.
+    for ax in (axes[0], axes[1], axes[2], axes[4]):
+        handles, labels = ax.get_legend_handles_labels()
+        if handles:
+            ax.legend(
+                handles,
+                labels,
+                fontsize=9,
+                ncol=min(len(handles), 4 if len(labels[0]) < 16 else 2),
+                loc="lower left",
+                bbox_to_anchor=(0.0, 1.0),
+                frameon=False,
+                borderaxespad=0.2,
+                handlelength=1.6,
+                columnspacing=1.0,
+            )
     if title:
         fig.suptitle(title)
-    fig.subplots_adjust(top=0.94, bottom=0.06)
+    fig.subplots_adjust(top=0.93, bottom=0.05)
     return fig
 
 
