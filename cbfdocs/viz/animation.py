@@ -189,7 +189,7 @@ def animate(
 
     def draw(k: int) -> list:
         changed = renderer.update(scene_at(traj, int(k)))
-        clock.set_text(f"t = {traj.t[int(k)]:5.2f} s  ({speed:.2g}× speed)")
+        clock.set_text(f"t = {traj.t[int(k)]:5.2f} s\n{speed:.2g}× speed")
         cursor.set_xdata([traj.t[int(k)]] * 2)
         changed += [clock, cursor]
         return changed + (draw_extra(int(k)) if draw_extra is not None else [])

@@ -99,18 +99,9 @@ def herd_overlay(
         )
         ax.add_collection(sheep)
         ax.add_collection(rings)
-        # The key sits in the top right corner of the scene, clear of the x ticks.
-        ax.text(
-            0.99,
-            0.98,
-            SHEEP_CAPTION,
-            transform=ax.transAxes,
-            ha="right",
-            va="top",
-            fontsize=9,
-            bbox={"facecolor": "white", "alpha": 0.8, "edgecolor": "none"},
-            zorder=10,
-        )
+        # The key goes under the title, clear of the clock and of the x ticks.
+        title = ax.get_title()
+        ax.set_title(f"{title}\n{SHEEP_CAPTION}" if title else SHEEP_CAPTION, fontsize=10)
 
         def draw(k: int) -> list[Any]:
             x = np.asarray(traj.x[k])
