@@ -134,8 +134,14 @@
       this.fillPanels();
       const slider = get(this.models, "time");
       const end = this.t[this.t.length - 1];
-      slider.end = end;
-      slider.step = this.t.length > 1 ? Math.max(end / (this.t.length - 1), 1e-3) : 1;
+      // A new range may move the slider's value; that is not the reader moving it.
+      this.syncing = true;
+      try {
+        slider.end = end;
+        slider.step = this.t.length > 1 ? Math.max(end / (this.t.length - 1), 1e-3) : 1;
+      } finally {
+        this.syncing = false;
+      }
       this.time = Math.min(this.time, end);
       if (run.view) {  // each run fills the scene (multi-agent layouts differ in size)
         const sx = get(this.models, "scene_x"), sy = get(this.models, "scene_y");
@@ -395,7 +401,10 @@
       const ex = instance(name, models);
       if (what === "ready") return;
       if (what === "time") {
-        if (!ex.syncing && Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
+        // The slider shows the drawn frame's time; that value coming back (as Bokeh echoes a
+        // value after a new range) is not a move.
+        const echo = Math.abs(obj.value - ex.t[ex.frame]) <= 1e-9;
+        if (!ex.syncing && !echo && Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
       } else if (what === "play") {
         ex.togglePlay();
       } else if (what === "speed") {
