@@ -681,14 +681,14 @@ def test_phone_every_explorer_option_can_be_tapped(phone: Any, base_url: str, re
                 else:  # the slider's track: option k sits at k / (n - 1) of it
                     box = targets[0]
                     x = box["x"] + box["width"] * option / (param["n"] - 1)
-                    x = min(max(x, box["x"] + 1), box["x"] + box["width"] - 1)
+                    x = min(max(x, box["x"] + 3), box["x"] + box["width"] - 3)
                     y = box["y"] + box["height"] / 2
                 assert 0 <= box["x"] and box["x"] + box["width"] <= PHONE["width"] + 0.5, (
                     f"{rel}: {param['name']} option {option} is off the screen: {box}"
                 )
                 assert box["topmost"], f"{rel}: {param['name']} option {option} is covered"
                 page.touchscreen.tap(x, y)
-                page.wait_for_timeout(50)
+                page.wait_for_timeout(150)  # the slider animates to the tapped point
                 chosen = _state(page, name)["selection"][index]
                 assert chosen == option, (
                     f"{rel}: tapping {param['name']} option {option} selected {chosen}"
