@@ -56,6 +56,8 @@ extensions = [
     "notfound.extension",
     "sphinxext.opengraph",
     "hosting",
+    "course_titles",  # "Theory 3 · ...", "Demo 3 · ..." in the sidebar, Prev/Next and search
+    "page_numbers",  # exercises, theorems and figures numbered per page
 ]
 
 templates_path = ["_templates"]
@@ -74,6 +76,10 @@ exclude_patterns = [
     ".DS_Store",
 ]
 nitpicky = True  # same as -n; keeps `make html` as strict as CI
+# Each gallery script draws its own thumbnail while it runs (cbfdocs.viz.thumbnail); a build
+# that does not run the scripts (html-noplot on a fresh clone) has none yet and shows the
+# default one. tests/test_site.py checks that a full build wrote every thumbnail.
+suppress_warnings = ["sphinx_gallery.thumbnail"]
 
 # -- MyST and notebooks ---------------------------------------------------------------------------
 
@@ -282,6 +288,10 @@ sphinx_gallery_conf = {
     # are still figures): each animation is drawn once, as its mp4.
     "image_scrapers": ("gallery_scraper.scrape",),
     "remove_config_comments": True,
+    # A cell's last expression is shown as its repr, unless it is a path (what
+    # Explorer.publish returns: the build machine's own path means nothing to a reader) or
+    # a matplotlib artist (``Text(0.5, 1, '...')``).
+    "ignore_repr_types": r"pathlib\.|matplotlib\.(text|axes|legend|lines|patches|collections)",
     "show_signature": False,
     # The timing pages load jQuery and DataTables from CDNs; timings belong in `make bench`.
     "write_computation_times": False,
@@ -314,6 +324,9 @@ html_theme_options = {
     "collapse_navbar": True,
     "icon_links": [],
 }
+# The theme's sidebar repeats the search field of the header (two search boxes on every
+# page); the header's field (an icon on a phone) is the one that stays.
+html_sidebars = {"**": ["navbar-logo.html", "icon-links.html", "sbt-sidebar-nav.html"]}
 # An empty default mode makes the theme log a console error on a first visit.
 html_context = {"default_mode": "auto"}
 

@@ -67,6 +67,7 @@ from cbfdocs.viz.explorer import Explorer, choice
 from cbfdocs.viz.panels import plot_min_h
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 STEPS = 240
 explorer = Explorer.from_grid(
@@ -94,6 +95,10 @@ explorer = Explorer.from_grid(
     overlay=drift_layers,
     view=((-5.5, 5.5), (-3.0, 3.0)),
     title="Adaptive DNN-CBF: filter and unknown drift",
+    caption=(
+        "The robot does not know the drift pushing it; watch how close it comes to "
+        "the obstacles with no model, a learned one and the true one."
+    ),
 )
 explorer.publish()
 
@@ -112,6 +117,8 @@ metrics = robot.metrics(run)
 assert robot.net.n_params == 354 and config.loss == ((9.0, 10.0),)  # as the text says
 # sphinx_gallery_end_ignore
 anim = animate_adaptive(run, max_frames=100, title="Adaptive DNN-CBF (river drift)")
+save_thumbnail(anim, "adaptive_dnn", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_adaptive_dnn.png"
 
 # %%
 # The run in the middle of its feedback loss, with the path so far. The guaranteed
@@ -160,7 +167,6 @@ for key in (
 assert metrics["violations"] == 0 and metrics["predictor_bound_violations"] == 0
 # sphinx_gallery_end_ignore
 
-# sphinx_gallery_thumbnail_number = 2
 
 # %%
 # Learning over time

@@ -16,10 +16,13 @@ inside the same exact QP.
 computed when this page was built: the gains :math:`\\alpha_1 = \\alpha_2` (larger: the
 robot brakes later and harder), the acceleration limit :math:`u_{\\max}` and where that
 limit is applied (``qp``: inside the QP, ``clip``: by clipping the QP's answer
-afterwards). Large gains with a small limit ask for more braking than the box allows:
-the QP becomes infeasible (purple), the fallback brakes as hard as it can, and the robot
-may still enter the margin (red). The cyan arrow is the velocity; gray and orange are
-the nominal and filtered accelerations.
+afterwards). The limits are small enough to bind: large gains with a small limit ask for
+more braking than the box allows, the QP becomes infeasible (purple), the fallback
+brakes as hard as it can, and the robot may still enter the margin (red); clipping the
+QP's answer instead shows other runs. Only at :math:`\\alpha = 2` with :math:`u_{\\max}
+= 0.75` m/s² does the QP never ask for more than the limit, and the two ways give the
+same run (the page's default run, below, has :math:`u_{\\max} = 2`). The cyan arrow is
+the velocity; gray and orange are the nominal and filtered accelerations.
 
 Theory: :doc:`/theory/hocbf`. Everything runs
 :class:`cbfdocs.scenarios.double_integrator.DoubleIntegratorHOCBF` through
@@ -29,7 +32,7 @@ Theory: :doc:`/theory/hocbf`. Everything runs
 # %%
 # How the explorer is made
 # ------------------------
-# Three gains, three acceleration limits and the two ways of applying the limit: 18 runs
+# Two gains, three acceleration limits and the two ways of applying the limit: 12 runs
 # of the default layout, at most 50 s each, computed when the page is built.
 
 import matplotlib.pyplot as plt
@@ -50,18 +53,28 @@ from cbfdocs.viz.explorer import Explorer, config_choice, numeric
 from cbfdocs.viz.panels import plot_status_band, stacked_panels
 from cbfdocs.viz.scene import SceneRenderer, scene_from_trajectory
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 explorer = Explorer.from_grid(
     "double-integrator",
     [
         numeric(
-            ("alpha1", "alpha2"), [1.0, 2.0, 4.0], label="α1 = α2 (1/s)", default=2.0
+            ("alpha1", "alpha2"), [2.0, 4.0], label="gains α1 = α2 (1/s)", default=2.0
         ),
-        numeric("u_max", [0.5, 1.0, 2.0], label="u_max (m/s²)", default=2.0),
-        config_choice(DoubleIntegratorConfig, "limits", label="acceleration limit"),
+        numeric("u_max", [0.25, 0.5, 0.75], label="u_max (m/s²)", default=0.5),
+        config_choice(
+            DoubleIntegratorConfig,
+            "limits",
+            label="acceleration limit",
+            labels={"qp": "inside the QP", "clip": "clipped after"},
+        ),
     ],
     steps=1000,  # 50 s; the CLI's default 3,000 covers its slowest slider setting
     title="Double integrator: gains and acceleration limit",
+    caption=(
+        "The robot steers its acceleration; watch when it starts braking and whether "
+        "the limit lets it stop in time."
+    ),
 )
 explorer.publish()
 
@@ -76,6 +89,8 @@ robot = DoubleIntegratorHOCBF(config)
 run = simulate(robot, steps=750)
 metrics = robot.metrics(run)
 anim = animate(run, title="HOCBF double integrator, default layout")
+save_thumbnail(anim, "hocbf", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_hocbf.png"
 
 # %%
 # The whole run, and its numbers: the smallest :math:`h_0` and :math:`h_1` over the run,
@@ -228,7 +243,6 @@ for ax, u_max in zip(axes, (4.0, 0.6), strict=True):
         f"u_max = {u_max:g} m/s²: {m['infeasible_steps']} infeasible", fontsize=10
     )
 fig.tight_layout()
-# sphinx_gallery_thumbnail_number = 5
 edge_anim = animate(
     edge_runs[0.6][0],
     max_frames=90,
@@ -410,7 +424,7 @@ assert (
     and clip_metrics["qp"]["infeasible_steps"] == 0
 )
 assert clip_metrics["clip"]["violations"] > 0
-assert len(explorer.runs) == 18
+assert len(explorer.runs) == 12
 # sphinx_gallery_end_ignore
 
 plt.show()

@@ -55,7 +55,9 @@ from cbfdocs.sim import simulate
 from cbfdocs.status import SafetyStatus
 from cbfdocs.viz import animate
 from cbfdocs.viz.explorer import Explorer, choice
+from cbfdocs.viz.report import metrics_table
 from cbfdocs.viz.style import COMPARISON_COLORS
+from cbfdocs.viz.thumbnail import save_thumbnail, telling_row
 
 BLUE, BROWN, BLACK, OLIVE = COMPARISON_COLORS[:4]
 
@@ -83,6 +85,10 @@ explorer = Explorer.from_grid(
     ],
     steps=500,
     title="Ten agents: layout and filter",
+    caption=(
+        "Ten agents cross paths; watch the dashed safety discs: under an exact "
+        "filter they touch but never overlap."
+    ),
 )
 explorer.publish()
 
@@ -96,14 +102,20 @@ swap = MultiAgentScenario(MultiAgentConfig())
 run = simulate(swap, steps=600)
 metrics = swap.metrics(run)
 anim = animate(run, max_frames=90, title="Circle swap, 10 agents, decentralised filter")
-for key in (
-    "min_distance",
-    "violations",
-    "infeasible_steps",
-    "all_reached",
-    "time_to_all_goals",
-):
-    print(f"{key:20s} {metrics[key]}")
+save_thumbnail(anim, "multi_agent", telling_row(run))
+# sphinx_gallery_thumbnail_path = "auto_examples/images/cbfdocs_thumb_multi_agent.png"
+print(
+    metrics_table(
+        metrics,
+        (
+            "min_distance",
+            "violations",
+            "infeasible_steps",
+            "all_reached",
+            "time_to_all_goals",
+        ),
+    )
+)
 
 # %%
 # Shepherding
@@ -201,7 +213,6 @@ for ax in axes:
     ax.legend(fontsize=9, loc="upper right")
 fig.tight_layout()
 
-# sphinx_gallery_thumbnail_number = 3
 
 # %%
 # Centralised, decentralised and the naive split on the same runs

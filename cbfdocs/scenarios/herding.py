@@ -728,9 +728,11 @@ class HerdingScenario(AgentGroup):
 
         See :meth:`~cbfdocs.scenarios.base.ObstacleCourse.animation`.
         """
-        from ..viz.herd import animate_herding
+        from ..viz.animation import animate
+        from ..viz.herding import herd_overlay
 
-        return animate_herding(traj, self.config.n_dogs, self.reach(), **options)
+        overlay = herd_overlay(traj, self.config.n_dogs, self.reach())
+        return animate(traj, overlay=overlay, **options)
 
     def warnings(self) -> list[str]:
         """The class-K gain warnings, and a drive with fewer dogs than sheep.

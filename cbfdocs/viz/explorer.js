@@ -96,6 +96,7 @@
       this.speed = 1;
       this.timer = null;
       this.renders = 0;
+      this.syncing = false;
       const goal = data.parameters.find((p) => p.kind === "goal");
       const candidates = get(models, "candidates");
       candidates.data = goal
@@ -133,9 +134,24 @@
       this.fillPanels();
       const slider = get(this.models, "time");
       const end = this.t[this.t.length - 1];
-      slider.end = end;
-      slider.step = this.t.length > 1 ? Math.max(end / (this.t.length - 1), 1e-3) : 1;
+      // A new range may move the slider's value; that is not the reader moving it.
+      this.syncing = true;
+      try {
+        slider.end = end;
+        slider.step = this.t.length > 1 ? Math.max(end / (this.t.length - 1), 1e-3) : 1;
+      } finally {
+        this.syncing = false;
+      }
       this.time = Math.min(this.time, end);
+      if (run.view) {  // each run fills the scene (multi-agent layouts differ in size)
+        const sx = get(this.models, "scene_x"), sy = get(this.models, "scene_y");
+        sx.start = run.view.x[0]; sx.end = run.view.x[1];
+        sy.start = run.view.y[0]; sy.end = run.view.y[1];
+      }
+      // The time axes span this run (a short run does not sit in a half-empty plot).
+      const range = get(this.models, "x_range");
+      range.start = 0;
+      range.end = end > 0 ? end : 1;
       get(this.models, "run_label").text = this.describeRun();
       this.showTime(this.time);
     }
@@ -202,8 +218,14 @@
     showTime(time) {
       this.time = time;
       this.frame = this.frameAt(time);
+      // One clock: the slider shows the time of the frame drawn, as the scene's clock does
+      // (play keeps its own, finer time in this.time).
       const slider = get(this.models, "time");
-      if (Math.abs(slider.value - time) > 1e-9) slider.value = time;
+      const shown = this.t[this.frame];
+      if (Math.abs(slider.value - shown) > 1e-9) {
+        this.syncing = true;
+        try { slider.value = shown; } finally { this.syncing = false; }
+      }
       this.render();
     }
 
@@ -211,7 +233,9 @@
       const f = this.frame, n = this.run.robots, m = this.models;
       const style = this.data.style;
       const scale = style.arrow_scale;
-      const robots = {x: [], y: [], color: []};
+      const robots = {x: [], y: [], color: [], r: [], rim: [], rim_width: []};
+      const marks = this.run.marks;
+      const marked = new Set(marks ? marks.indices : []);
       const trail = {xs: [], ys: []};
       const nominal = {x0: [], y0: [], x1: [], y1: []};
       const filtered = {x0: [], y0: [], x1: [], y1: []};
@@ -222,6 +246,10 @@
         robots.x.push(px);
         robots.y.push(py);
         robots.color.push(style.status[this.status[f * n + i]].color);
+        const mark = marked.has(i), other = marks && !mark;
+        robots.r.push(style.robot_radius * (other ? marks.others_scale : 1));
+        robots.rim.push(mark ? "#111111" : other ? "#666666" : "#000000");
+        robots.rim_width.push(mark ? 3.5 : other ? 1 : 1.5);
         const xs = [], ys = [];
         for (let g = 0; g <= f; g++) {
           xs.push(this.pos[2 * (g * n + i)]);
@@ -239,6 +267,7 @@
         ? {x: robots.x, y: robots.y, r: robots.x.map(() => radius)}
         : {x: [], y: [], r: []};
       get(m, "trail").data = trail;
+      this.renderGraph(f);
       get(m, "nominal").data = nominal;
       get(m, "filtered").data = filtered;
       get(m, "velocity").data = velocity;
@@ -251,6 +280,33 @@
       get(m, "readout").text =
         '<table class="cbfdocs-readouts"><tbody>' + rows.join("") + "</tbody></table>";
       this.renders += 1;
+    }
+
+    renderGraph(f) {
+      const graph = this.run.graph, n = this.run.robots;
+      const edges = {xs: [], ys: [], width: [], alpha: []};
+      const disc = {x: [], y: [], r: []};
+      if (graph) {
+        const w = dequantise(graph.w), k = graph.pairs.length;
+        for (let e = 0; e < k; e++) {
+          const share = w[f * k + e];
+          if (!(share > 0)) continue;
+          const [a, b] = graph.pairs[e];
+          const ja = 2 * (f * n + a), jb = 2 * (f * n + b);
+          edges.xs.push([this.pos[ja], this.pos[jb]]);
+          edges.ys.push([this.pos[ja + 1], this.pos[jb + 1]]);
+          edges.width.push(0.5 + 3 * share);
+          edges.alpha.push(0.25 + 0.75 * share);
+        }
+        if (graph.centre !== null && graph.radius) {
+          const j = 2 * (f * n + graph.centre);
+          disc.x.push(this.pos[j]);
+          disc.y.push(this.pos[j + 1]);
+          disc.r.push(dequantise(graph.radius)[f]);
+        }
+      }
+      get(this.models, "edges").data = edges;
+      get(this.models, "range").data = disc;
     }
 
     renderGoal(f) {
@@ -345,7 +401,10 @@
       const ex = instance(name, models);
       if (what === "ready") return;
       if (what === "time") {
-        if (Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
+        // The slider shows the drawn frame's time; that value coming back (as Bokeh echoes a
+        // value after a new range) is not a move.
+        const echo = Math.abs(obj.value - ex.t[ex.frame]) <= 1e-9;
+        if (!ex.syncing && !echo && Math.abs(obj.value - ex.time) > 1e-9) ex.showTime(obj.value);
       } else if (what === "play") {
         ex.togglePlay();
       } else if (what === "speed") {

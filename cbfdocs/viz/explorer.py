@@ -45,8 +45,10 @@ from .encoding import encode_texts, pack_uint8, quantise
 from .style import SCENE_STYLE
 
 __all__ = [
+    "AgentMarks",
     "ArrowLayer",
     "Explorer",
+    "GraphLayer",
     "Line",
     "Option",
     "Panel",
@@ -60,6 +62,7 @@ __all__ = [
     "explorer_dir",
     "goal_picker",
     "numeric",
+    "readout_label",
     "record",
 ]
 
@@ -203,7 +206,12 @@ def choice(
 
 
 def config_choice(
-    config_cls: type, key: str, *, label: str | None = None, default: str | None = None
+    config_cls: type,
+    key: str,
+    *,
+    label: str | None = None,
+    default: str | None = None,
+    labels: Mapping[str, str] | None = None,
 ) -> Parameter:
     """Buttons over every valid word of a ``choice`` field of a configuration.
 
@@ -220,6 +228,9 @@ def config_choice(
         Title of the buttons (default: ``key``).
     default : str, optional
         Word shown first (default: the field's default).
+    labels : dict of str to str, optional
+        Button text of each word, in words a reader knows (``{"mcbf": "matrix CBF"}``); a
+        word without one shows as itself.
 
     Returns
     -------
@@ -231,7 +242,13 @@ def config_choice(
         raise ValueError(f"{config_cls.__name__} has no choice field {key!r}")
     words = tuple(found[key].metadata["choices"])
     first = str(found[key].default) if default is None else default
-    return choice(key, {w: {key: w} for w in words}, label=label, default=first)
+    names = dict(labels or {})
+    if first not in words:
+        raise ValueError(f"default={first!r} is not one of the values {list(words)!r}")
+    shown = {names.get(w, w): {key: w} for w in words}
+    if len(shown) != len(words):
+        raise ValueError(f"labels {names!r} give two words of {key!r} the same button")
+    return choice(key, shown, label=label, default=names.get(first, first))
 
 
 def goal_picker(
@@ -343,8 +360,62 @@ class RegionLayer:
     rects: np.ndarray
 
 
-#: Builds a demo's extra arrows and regions from its scenario (after the run) and trajectory.
-Overlay = Callable[[Any, Trajectory], Sequence["ArrowLayer | RegionLayer"]]
+@dataclass(frozen=True)
+class GraphLayer:
+    """Weighted edges between agents, and the range disc of one agent (demo 7's network).
+
+    Attributes
+    ----------
+    pairs : numpy.ndarray, shape (k, 2)
+        Agent indices of every possible edge.
+    weights : numpy.ndarray, shape (rows, k)
+        Each edge's weight per trajectory row as a share of the largest weight, in
+        ``[0, 1]``; 0 where there is no edge. Wider and darker lines for larger shares.
+    color : str
+        Colour of the edges and the disc.
+    centre : int or None
+        Agent at the centre of the range disc (None: no disc).
+    radius : numpy.ndarray, shape (rows,), or None
+        Radius of the disc per row (m).
+    label, disc_label : str
+        Legend entries of the edges and the disc.
+    """
+
+    pairs: np.ndarray
+    weights: np.ndarray
+    color: str
+    centre: int | None = None
+    radius: np.ndarray | None = None
+    label: str = "edge (wider: larger weight)"
+    disc_label: str = "range"
+
+
+@dataclass(frozen=True)
+class AgentMarks:
+    """Agents drawn apart from the rest: a dark rim (demo 7's leader, demo 8's dogs).
+
+    Attributes
+    ----------
+    indices : tuple of int
+        The marked agents.
+    label : str
+        Their legend entry, e.g. ``"dog (dark rim)"``.
+    others : str
+        Legend entry of the other agents (empty: none).
+    others_scale : float
+        Size of the other agents relative to the marked ones (demo 8's sheep are smaller).
+    """
+
+    indices: tuple[int, ...]
+    label: str
+    others: str = ""
+    others_scale: float = 1.0
+
+
+#: Builds a demo's extra layers from its scenario (after the run) and trajectory.
+Overlay = Callable[
+    [Any, Trajectory], Sequence["ArrowLayer | RegionLayer | GraphLayer | AgentMarks"]
+]
 
 
 @dataclass(frozen=True)
@@ -363,6 +434,10 @@ class RecordedRun:
         Distance that counts as reaching the goal (m), for trimming the idle tail.
     regions : list of RegionLayer
         Rectangles under the robots.
+    graph : GraphLayer or None
+        Edges between the agents.
+    marks : AgentMarks or None
+        Agents drawn apart from the rest.
     """
 
     trajectory: Trajectory
@@ -370,6 +445,8 @@ class RecordedRun:
     overlays: list[ArrowLayer] = field(default_factory=list)
     goal_tol: float = 0.05
     regions: list[RegionLayer] = field(default_factory=list)
+    graph: GraphLayer | None = None
+    marks: AgentMarks | None = None
 
 
 #: Runs a scenario for a number of steps, e.g. :func:`cbfdocs.sim.simulate`.
@@ -404,11 +481,13 @@ def record(
     extra = list(overlay(scenario, traj)) if overlay is not None else []
     arrows = [layer for layer in extra if isinstance(layer, ArrowLayer)]
     regions = [layer for layer in extra if isinstance(layer, RegionLayer)]
+    graph = next((layer for layer in extra if isinstance(layer, GraphLayer)), None)
+    marks = next((layer for layer in extra if isinstance(layer, AgentMarks)), None)
     if "regions" in traj.extras and not any(r.name == "pen" for r in regions):
         pen = np.asarray(traj.extras["regions"][0], dtype=float).reshape(-1, 4)
         regions.append(RegionLayer("pen", pen))
     tol = float(getattr(getattr(scenario, "config", None), "goal_tol", 0.05))
-    return RecordedRun(traj, recorder.readouts, arrows, tol, regions)
+    return RecordedRun(traj, recorder.readouts, arrows, tol, regions, graph, marks)
 
 
 def active_rows(traj: Trajectory, goal_tol: float = 0.05, linger: float = 0.5) -> int:
@@ -547,6 +626,20 @@ def _obstacles(traj: Trajectory, rows: np.ndarray) -> tuple[list[list[float]], b
     return np.round(first, 4).tolist(), not same
 
 
+def _widen(
+    view: tuple[tuple[float, float], tuple[float, float]], aspect: float
+) -> tuple[tuple[float, float], tuple[float, float]]:
+    """``view`` grown about its centre to height/width ``aspect``."""
+    (x0, x1), (y0, y1) = view
+    width, height = x1 - x0, y1 - y0
+    if height < aspect * width:
+        height = aspect * width
+    else:
+        width = height / aspect
+    cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+    return (cx - width / 2, cx + width / 2), (cy - height / 2, cy + height / 2)
+
+
 def _round_view(limits: tuple[float, float]) -> list[float]:
     return [round(float(limits[0]), 3), round(float(limits[1]), 3)]
 
@@ -601,6 +694,19 @@ def _encode_run(
     payload["regions"] = [
         {"layer": layer.name, "rects": np.round(layer.rects, 4).tolist()} for layer in run.regions
     ]
+    if run.graph is not None:
+        graph = run.graph
+        payload["graph"] = {
+            "pairs": np.asarray(graph.pairs, dtype=int).tolist(),
+            "w": quantise(np.clip(np.asarray(graph.weights, dtype=float)[rows], 0.0, 1.0)),
+            "centre": graph.centre,
+            "radius": None if graph.radius is None else quantise(np.asarray(graph.radius)[rows]),
+        }
+    if run.marks is not None:
+        payload["marks"] = {
+            "indices": [int(i) for i in run.marks.indices],
+            "others_scale": float(run.marks.others_scale),
+        }
     return _Encoded(payload, float(traj.t[rows[-1]]))
 
 
@@ -645,6 +751,9 @@ class Explorer:
         ``((x_min, x_max), (y_min, y_max))`` of the scene (default: everything in the runs).
     max_frames : int, optional
         Frames kept per run (rows are subsampled evenly).
+    caption : str, optional
+        One line under the title: what to look at. A theory page may show the explorer
+        before it defines anything, so the line says it in plain words.
     """
 
     def __init__(
@@ -658,11 +767,13 @@ class Explorer:
         series: SeriesFunction,
         view: tuple[tuple[float, float], tuple[float, float]] | None = None,
         max_frames: int = 240,
+        caption: str = "",
     ) -> None:
         if not name or not all(c.isalnum() or c == "-" for c in name):
             raise ValueError(f"explorer name {name!r} must be letters, digits and '-'")
         self.name = name
         self.title = title
+        self.caption = caption
         self.parameters = tuple(parameters)
         grid = set(itertools.product(*(range(len(p.options)) for p in self.parameters)))
         missing = grid - set(runs)
@@ -672,7 +783,15 @@ class Explorer:
         self.panels = tuple(panels)
         self.series = series
         self.max_frames = int(max_frames)
+        #: A view given by the caller holds for every run, and so does the view of
+        #: single-robot runs (a goal picker's scene must not move); otherwise each
+        #: multi-agent run gets its own (:meth:`run_view`), of the same shape.
+        self.fixed_view = view is not None or all(
+            _positions(run.trajectory).shape[1] == 1 for run in self.runs.values()
+        )
         self.view = view or self._view()
+        if not self.fixed_view:
+            self.view = self._shared_shape(self.view)
         self._series: dict[tuple[int, ...], Mapping[str, np.ndarray]] = {}
 
     # ------------------------------------------------------------------ construction
@@ -693,6 +812,7 @@ class Explorer:
         name: str | None = None,
         view: tuple[tuple[float, float], tuple[float, float]] | None = None,
         max_frames: int = 240,
+        caption: str = "",
     ) -> Explorer:
         """Run a registered demo once per combination of the parameters' options.
 
@@ -720,6 +840,8 @@ class Explorer:
             Scene limits (default: everything in the runs).
         max_frames : int, optional
             Frames kept per run.
+        caption : str, optional
+            One line under the title: what to look at.
 
         Returns
         -------
@@ -750,11 +872,46 @@ class Explorer:
             series=series,
             view=view,
             max_frames=max_frames,
+            caption=caption,
         )
 
-    def _view(self) -> tuple[tuple[float, float], tuple[float, float]]:
-        lows, highs = [], []
+    def _shared_shape(
+        self, union: tuple[tuple[float, float], tuple[float, float]]
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The union of the runs, widened to the mean shape of the runs (geometric mean of
+        their height/width), so that no run fills only a strip of the scene."""
+        shapes = []
         for run in self.runs.values():
+            (x0, x1), (y0, y1) = self._view([run], goals=False)
+            shapes.append((y1 - y0) / (x1 - x0))
+        return _widen(union, float(np.exp(np.mean(np.log(shapes)))))
+
+    def run_view(self, combo: tuple[int, ...]) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The scene limits of one run: what it uses, widened to the scene's aspect ratio.
+
+        Multi-agent layouts differ in size (a swap within 5 m, a pen 20 m wide): each run is
+        shown filling the scene rather than in a corner of the largest.
+
+        Parameters
+        ----------
+        combo : tuple of int
+            Option indices of the run.
+
+        Returns
+        -------
+        tuple
+            ``((x_min, x_max), (y_min, y_max))``.
+        """
+        if self.fixed_view:
+            return self.view
+        (gx0, gx1), (gy0, gy1) = self.view
+        return _widen(self._view([self.runs[combo]], goals=False), (gy1 - gy0) / (gx1 - gx0))
+
+    def _view(
+        self, runs: Sequence[RecordedRun] | None = None, *, goals: bool = True
+    ) -> tuple[tuple[float, float], tuple[float, float]]:
+        lows, highs = [], []
+        for run in self.runs.values() if runs is None else runs:
             traj = run.trajectory
             pos = _positions(traj).reshape(-1, 2)
             obs = np.asarray(traj.obstacles).reshape(-1, 4)
@@ -766,7 +923,7 @@ class Explorer:
             allpts = np.concatenate(pts)
             lows.append(allpts.min(axis=0))
             highs.append(allpts.max(axis=0))
-        for param in self.parameters:
+        for param in self.parameters if goals else ():
             for option in param.options:
                 if option.point is not None:
                     lows.append(np.asarray(option.point))
@@ -845,12 +1002,27 @@ class Explorer:
         return any("agent_radius" in run.trajectory.extras for run in self.runs.values())
 
     @property
+    def graph(self) -> GraphLayer | None:
+        """The edge layer of the runs (the first run's), if they have one."""
+        return next((r.graph for r in self.runs.values() if r.graph is not None), None)
+
+    @property
+    def marks(self) -> AgentMarks | None:
+        """The marked agents of the runs (the first run's), if any."""
+        return next((r.marks for r in self.runs.values() if r.marks is not None), None)
+
+    @property
     def region_layers(self) -> list[str]:
         """Names of the demo's region layers (pen, wall, gates), in order of appearance."""
         names: list[str] = []
         for run in self.runs.values():
             names += [layer.name for layer in run.regions if layer.name not in names]
         return names
+
+    @property
+    def readout_labels(self) -> list[str]:
+        """The readouts' names as the page shows them (:func:`readout_label`)."""
+        return [readout_label(name) for name in self.readout_names]
 
     @property
     def readout_names(self) -> list[str]:
@@ -876,6 +1048,9 @@ class Explorer:
         for combo, run in self.runs.items():
             values = self.run_series(combo)
             encoded = _encode_run(run, values, keys, self.max_frames, names)
+            if not self.fixed_view:
+                x_lim, y_lim = self.run_view(combo)
+                encoded.payload["view"] = {"x": _round_view(x_lim), "y": _round_view(y_lim)}
             runs[",".join(map(str, combo))] = encoded.payload
             end = max(end, encoded.end_time)
         return {
@@ -904,7 +1079,7 @@ class Explorer:
                 }
                 for panel in self.panels
             ],
-            "readouts": names,
+            "readouts": [readout_label(n) for n in names],
             "overlay_layers": self.overlay_layers,
             "runs": runs,
         }
@@ -1012,6 +1187,35 @@ class Explorer:
         fragment = folder / f"{self.name}.html"
         fragment.write_text(self.fragment(DATA_SRC_PLACEHOLDER), encoding="utf-8")
         return fragment
+
+
+_GREEK = {"lambda": "λ", "alpha": "α", "theta": "θ", "delta": "δ", "eps": "ε", "sigma": "σ"}
+_SUBSCRIPTS = str.maketrans("0123456789", "₀₁₂₃₄₅₆₇₈₉")
+
+
+def readout_label(name: str) -> str:
+    """A readout's name in the page's spelling: ``"lambda_2"`` as ``"λ₂"``, ``"Min
+    Distance"`` as ``"min distance"`` (the window's names are ASCII and title-cased).
+
+    Parameters
+    ----------
+    name : str
+        The name the scenario's ``readouts()`` gives.
+
+    Returns
+    -------
+    str
+        The label.
+    """
+    words = []
+    for word in name.split(" "):
+        base, _, sub = word.partition("_")
+        if base in _GREEK and (not sub or sub.isdigit()):
+            word = _GREEK[base] + sub.translate(_SUBSCRIPTS)
+        elif len(word) > 1 and word[0].isupper() and word[1:].islower():
+            word = word.lower()  # "Min Distance" -> "min distance"; "QP", "CBF" stay
+        words.append(word)
+    return " ".join(words)
 
 
 #: Where :meth:`Explorer.publish` puts the data URL; the directive fills it in per page.

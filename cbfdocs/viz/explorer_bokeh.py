@@ -8,6 +8,7 @@ every change of a widget. Models that the script updates are named ``<role>`` in
 
 from __future__ import annotations
 
+import html
 from typing import TYPE_CHECKING, Any
 
 from .style import SCENE_STYLE
@@ -20,6 +21,8 @@ __all__ = ["SPEEDS", "build_document", "legend_html"]
 #: Playback speeds offered (simulated seconds per second).
 SPEEDS = ("0.25×", "0.5×", "1×", "2×", "4×")
 SCENE_WIDTH = 720
+#: Rim of marked agents (demo 7's leader, demo 8's dogs).
+MARK_RIM = "#111111"
 PANEL_HEIGHT = 150
 FONT = "10pt"
 _ARROW_LAYERS = ("nominal", "filtered", "velocity")
@@ -35,6 +38,7 @@ table.cbfdocs-readouts { border-collapse: collapse; font-size: 13px; margin: 2px
 .cbfdocs-readouts th { font-weight: 600; white-space: nowrap; }
 .cbfdocs-readouts td { font-family: monospace; overflow-wrap: anywhere; }
 .cbfdocs-run { font-size: 13px; }
+.cbfdocs-caption { font-size: 14px; margin-top: 2px; color: #333; }
 .cbfdocs-legend { font-size: 12px; line-height: 1.5; }
 .cbfdocs-key { display: inline-block; margin-right: 12px; white-space: nowrap; }
 """
@@ -83,6 +87,11 @@ def _arrow(fig: Any, layer: str, source: Any, head: int = 8) -> Any:
     return arrow
 
 
+def _robots(run: Any) -> int:
+    x = run.trajectory.x
+    return 1 if x.ndim == 2 else int(x.shape[1])
+
+
 def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
     from bokeh.models import Label, Range1d
     from bokeh.plotting import figure
@@ -90,11 +99,12 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
     (x0, x1), (y0, y1) = explorer.view
     frame_width = SCENE_WIDTH - 60
     frame_height = max(120, round(frame_width * (y1 - y0) / (x1 - x0)))
+    models["scene_x"], models["scene_y"] = Range1d(x0, x1), Range1d(y0, y1)
     fig = figure(
         width=SCENE_WIDTH,
         height=frame_height + 50,
-        x_range=Range1d(x0, x1),
-        y_range=Range1d(y0, y1),
+        x_range=models["scene_x"],
+        y_range=models["scene_y"],
         sizing_mode="scale_width",
         tools="",
         toolbar_location=None,
@@ -162,8 +172,41 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
         line_color=style["trail"].color,
         line_width=style["trail"].width,
     )
+    graph = explorer.graph
+    models["edges"] = _empty("xs", "ys", "width", "alpha")
+    models["range"] = _empty("x", "y", "r")
+    edge_color = graph.color if graph is not None else style["trail"].color
+    fig.multi_line(
+        "xs",
+        "ys",
+        source=models["edges"],
+        line_color=edge_color,
+        line_width="width",
+        line_alpha="alpha",
+    )
+    fig.circle(
+        "x",
+        "y",
+        radius="r",
+        source=models["range"],
+        fill_color=None,
+        line_color=edge_color,
+        line_dash="dotted",
+        line_width=1.5,
+    )
     models["goal"] = _empty("x", "y")
-    fig.scatter("x", "y", source=models["goal"], marker="star", size=18, color=style["goal"].color)
+    # Many agents: small, light stars under the agents (a swap's goals are the others'
+    # starts, and 18 px stars hid the agents at t = 0).
+    many = any(_robots(run) > 1 for run in explorer.runs.values())
+    fig.scatter(
+        "x",
+        "y",
+        source=models["goal"],
+        marker="star",
+        size=10 if many else 18,
+        color=style["goal"].color,
+        alpha=0.45 if many else 1.0,
+    )
     for layer in _ARROW_LAYERS:
         models[layer] = _empty("x0", "y0", "x1", "y1")
         _arrow(fig, layer, models[layer])
@@ -178,15 +221,17 @@ def _scene(explorer: Explorer, models: dict[str, Any]) -> Any:
         line_dash="dashed",
         line_width=style["margin"].width,
     )
-    models["robots"] = _empty("x", "y", "color")
+    # Each robot's size and rim come with its data: marked agents (a leader, the dogs) get a
+    # dark rim, the others may be smaller (the sheep).
+    models["robots"] = _empty("x", "y", "color", "r", "rim", "rim_width")
     fig.circle(
         "x",
         "y",
-        radius=style.robot_radius,
+        radius="r",
         source=models["robots"],
         fill_color="color",
-        line_color=style["robot"].edge,
-        line_width=1.5,
+        line_color="rim",
+        line_width="rim_width",
     )
     models["estimate"] = _empty("x0", "y0", "x1", "y1")
     _arrow(fig, "estimate", models["estimate"])
@@ -303,11 +348,31 @@ def _panel(
     return fig
 
 
+#: Buttons of a choice wrap onto a second line when the page is narrower than the group
+#: (a phone), instead of running out of the explorer's box.
+BUTTONS_CSS = """
+:host { max-width: 100%; }
+.bk-btn-group { flex-wrap: wrap; row-gap: 4px; }
+.bk-btn-group > .bk-btn { flex: 1 0 auto; white-space: nowrap; }
+"""
+#: A control group is never narrower than this (px), nor wider than a phone's column.
+CONTROL_MIN_WIDTH, CONTROL_MAX_MIN_WIDTH = 160, 330
+
+
+def _natural_width(labels: list[str]) -> int:
+    """About how wide a row of buttons with these labels is (px, 13 px font)."""
+    return sum(7 * len(label) + 26 for label in labels)
+
+
 def _parameter_widget(index: int, param: Any, callback: Any) -> Any:
     from bokeh.layouts import column
-    from bokeh.models import CustomJSTickFormatter, Div, RadioButtonGroup, Slider
+    from bokeh.models import CustomJSTickFormatter, Div, InlineStyleSheet, RadioButtonGroup, Slider
 
     labels = [o.label for o in param.options]
+    # Controls sit side by side while they fit and wrap onto the next line when they do not:
+    # each one asks for the width of its content (capped to a phone's column), so the row
+    # wraps before two of them overlap.
+    min_width = min(max(CONTROL_MIN_WIDTH, _natural_width(labels)), CONTROL_MAX_MIN_WIDTH)
     if param.kind == "slider":
         widget = Slider(
             start=0,
@@ -320,15 +385,23 @@ def _parameter_widget(index: int, param: Any, callback: Any) -> Any:
             ),
             name=f"param-{param.name}",
             sizing_mode="stretch_width",
-            min_width=160,
+            min_width=CONTROL_MIN_WIDTH,
             disabled=len(labels) == 1,
         )
         widget.js_on_change("value", callback)
         return widget
     if param.kind == "choice":
-        buttons = RadioButtonGroup(labels=labels, active=param.default, name=f"param-{param.name}")
+        buttons = RadioButtonGroup(
+            labels=labels,
+            active=param.default,
+            name=f"param-{param.name}",
+            sizing_mode="stretch_width",
+            stylesheets=[InlineStyleSheet(css=BUTTONS_CSS)],
+        )
         buttons.js_on_change("active", callback)
-        return column(Div(text=param.label), buttons, sizing_mode="stretch_width")
+        return column(
+            Div(text=param.label), buttons, sizing_mode="stretch_width", min_width=min_width
+        )
     note = Div(
         text=f"goal: click the scene near a circle ({len(labels)} goals)",
         name=f"param-{param.name}",
@@ -358,6 +431,21 @@ def _swatch(color: str, shape: str, dash: bool = False) -> str:
         return (
             f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
             f'border:1.5px dashed {color};vertical-align:middle"></span>'
+        )
+    if shape == "rim":
+        return (
+            f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
+            f'background:#2ca02c;border:3px solid {color};vertical-align:middle"></span>'
+        )
+    if shape == "small":
+        return (
+            f'<span style="display:inline-block;width:8px;height:8px;border-radius:50%;'
+            f'background:{color};border:1px solid #666;vertical-align:middle"></span>'
+        )
+    if shape == "dotted-ring":
+        return (
+            f'<span style="display:inline-block;width:11px;height:11px;border-radius:50%;'
+            f'border:1.5px dotted {color};vertical-align:middle"></span>'
         )
     if shape == "arrow":
         return f'<span style="color:{color};font-weight:bold">&#10230;</span>'
@@ -410,6 +498,16 @@ def legend_html(explorer: Explorer) -> str:
     for name in explorer.overlay_layers:
         label = _plain(style[name].label)
         entries.append((_swatch(style[name].color, "arrow"), label))
+    marks = explorer.marks
+    if marks is not None:
+        entries.append((_swatch(MARK_RIM, "rim"), marks.label))
+        if marks.others:
+            entries.append((_swatch("#2ca02c", "small"), marks.others))
+    graph = explorer.graph
+    if graph is not None:
+        entries.append((_swatch(graph.color, "line"), graph.label))
+        if graph.radius is not None:
+            entries.append((_swatch(graph.color, "dotted-ring"), graph.disc_label))
     if any(p.kind == "goal" for p in explorer.parameters):
         entries.append(('<span style="color:#111">&#9675;</span>', "goals to click on"))
     items = "".join(
@@ -496,7 +594,12 @@ def build_document(explorer: Explorer) -> tuple[str, str]:
         sizing_mode="stretch_width",
         styles={"flex-wrap": "wrap", "gap": "12px"},
     )
-    title = Div(text=f"<strong>{explorer.title}</strong>", sizing_mode="stretch_width")
+    heading = f"<strong>{html.escape(explorer.title)}</strong>"
+    if explorer.caption:
+        heading += f'<div class="cbfdocs-caption">{html.escape(explorer.caption)}</div>'
+    title = Div(
+        text=heading, sizing_mode="stretch_width", name="explorer-title", stylesheets=[sheet]
+    )
     legend = Div(
         text=legend_html(explorer),
         name="legend",
