@@ -625,6 +625,8 @@ def test_save_draws_the_sheep_apart_from_the_dogs(tmp_path, capsys):
     assert out.stat().st_size > 1000
     report = run_config("herding", HerdingConfig(), steps=8)
     movie = report["_scenario"].animation(report["_trajectory"], title="test")
-    texts = [t.get_text() for t in movie._fig.axes[0].texts]
-    assert any(text.startswith("blue: sheep") for text in texts), texts
+    from cbfdocs.viz.herding import SHEEP_CAPTION
+
+    assert SHEEP_CAPTION.startswith("blue: sheep")
+    assert SHEEP_CAPTION in movie._fig.axes[0].get_title()  # the key, under the title
     plt.close(movie._fig)
