@@ -6,6 +6,7 @@ import argparse
 import time
 from collections.abc import Sequence
 
+from .cli_bench import run_cli_section
 from .connectivity_bench import run_connectivity_section
 from .dnn_bench import run_dnn_section
 from .herding_bench import run_herding_section
@@ -18,6 +19,7 @@ from .site_bench import ENV_FLAG, run_site_section, site_build_requested
 from .window_bench import run_sim_section, run_window_section
 
 SECTIONS = (
+    "cli",
     "qp",
     "window",
     "site",
@@ -68,6 +70,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.perf_counter()
     say(section("cbfdocs benchmarks: machine"))
     say(table(["what", "value"], machine_rows()))
+    if "cli" in wanted:
+        run_cli_section()
     if "qp" in wanted:
         run_qp_section()
         run_slack_section()
