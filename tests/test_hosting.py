@@ -31,9 +31,10 @@ from urllib.parse import urlsplit
 from xml.etree import ElementTree
 
 import pytest
-import test_site as _site_tests
+import test_site as _site_tests  # also puts docs/_ext on the path
 import tomllib
 import yaml
+from serve_site import QuietRangeRequestHandler
 
 ROOT = Path(__file__).resolve().parents[1]
 SITE = _site_tests.SITE
@@ -600,7 +601,7 @@ def test_every_page_has_its_date_source_link_and_licences(site: Path) -> None:
 # -- the 404 page in a browser ----------------------------------------------------------------
 
 
-class _PagesHandler(_site_tests._QuietHandler):
+class _PagesHandler(QuietRangeRequestHandler):
     """Serves the site under ``prefix`` and answers any missing path with the site's
     ``404.html`` and status 404, as GitHub Pages (and Read the Docs) do."""
 
