@@ -7,6 +7,7 @@ import json
 
 import numpy as np
 import pytest
+from sweeps import sweep_size
 from windows import open_window
 
 from cbfdocs.cli import main
@@ -146,8 +147,9 @@ def test_filter_meets_every_row_and_the_box_and_agrees_with_a_qpsolvers_backend(
 
 
 def test_one_dog_holds_one_sheep_over_100_seeded_starts() -> None:
-    """Zero breaches, no infeasible step, and the zone row did the work (it was active)."""
-    table = success_rate(1, 1, 100)
+    """Zero breaches, no infeasible step, and the zone row did the work (it was active).
+    (30 starts in make test, 100 in make test-full.)"""
+    table = success_rate(1, 1, sweep_size(30, 100))
     assert table["success_rate"] == 1.0 and table["infeasible_runs"] == 0
     assert table["min_zone_distance"] > 0.0
     herd = HerdingScenario(HerdingConfig(n_dogs=1, n_sheep=1))
@@ -238,7 +240,7 @@ def run_from_region(nominal: str, count: int, steps: int = 200) -> dict:
 def test_one_dog_holds_one_sheep_from_100_starts_of_the_proven_region() -> None:
     """Part (a) of the theorem: a dog that shadows its sheep from the region; the filter's QP
     is feasible at every step and never needs to change the shadow velocity."""
-    out = run_from_region("shadow", count=100)
+    out = run_from_region("shadow", count=sweep_size(30, 100))  # 100 in make test-full
     assert out["breach_runs"] == 0 and out["infeasible_steps"] == 0
     assert out["min_zone_distance"] >= DEFAULTS.margin * (1 - 1e-9)
     assert out["max_modification"] < 1e-9

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from sweeps import sweep_size
 from windows import mouse, open_window
 
 from cbfdocs.cli import main
@@ -244,7 +245,8 @@ SEEDS = range(50)
 def test_zero_violations_over_seeded_swaps_and_random_goals(filter_name, scenario) -> None:
     """50 seeds x N in (5, 10, 20, 50) per scenario and filter: 100 runs per filter, all safe."""
     worst = np.inf
-    for seed in SEEDS:
+    quick = sweep_size(16, len(SEEDS)) if filter_name == "centralized" else len(SEEDS)
+    for seed in SEEDS[:quick]:  # the centralised runs: 16 seeds in make test, 50 in full
         n = (5, 10, 20, 50)[seed % 4]
         if filter_name == "centralized" and n == 50 and seed % 8 != 3:
             n = 20  # the centralised backend is slow: half of its runs use N = 20
