@@ -45,6 +45,7 @@ __all__ = [
     "document_fields",
     "format_value",
     "param",
+    "parse_pairs",
     "parse_value",
     "preset_notes",
     "preset_settings",
@@ -354,7 +355,34 @@ def apply_overrides(config: C, pairs: Iterable[str]) -> C:
     InvalidParameterError
         On a malformed pair or an out-of-range value.
     """
-    fields = {f.name: f for f in dataclasses.fields(config)}  # type: ignore[arg-type]
+    changes = parse_pairs(type(config), pairs)
+    changes = {**preset_settings(type(config), changes), **changes}
+    return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+
+
+def parse_pairs(config_cls: type, pairs: Iterable[str]) -> dict[str, Any]:
+    """The field values that ``KEY=VALUE`` texts give, checked against the fields.
+
+    Parameters
+    ----------
+    config_cls : type
+        A configuration dataclass.
+    pairs : iterable of str
+        ``KEY=VALUE`` texts; a later one wins.
+
+    Returns
+    -------
+    dict
+        Field name -> parsed value.
+
+    Raises
+    ------
+    UnknownNameError
+        On a key that is not a parameter.
+    InvalidParameterError
+        On a malformed pair or an out-of-range value.
+    """
+    fields = {f.name: f for f in dataclasses.fields(config_cls)}
     changes: dict[str, Any] = {}
     for pair in pairs:
         key, sep, text = pair.partition("=")
@@ -366,8 +394,7 @@ def apply_overrides(config: C, pairs: Iterable[str]) -> C:
                 f"unknown parameter {key!r}: choose one of {', '.join(sorted(fields))}"
             )
         changes[key] = parse_value(key, text, dict(fields[key].metadata))
-    changes = {**preset_settings(type(config), changes), **changes}
-    return dataclasses.replace(config, **changes)  # type: ignore[type-var]
+    return changes
 
 
 def presets_of(config_cls: type) -> dict[tuple[str, Any], dict[str, Any]]:
@@ -428,11 +455,7 @@ def preset_notes(config_cls: type, pairs: Iterable[str]) -> list[str]:
         For example ``"n=6 overrides the ong2025 preset's n=5"``.
     """
     fields = {f.name: f for f in dataclasses.fields(config_cls)}
-    given: dict[str, Any] = {}
-    for pair in pairs:
-        key, _, text = pair.partition("=")
-        if key.strip() in fields:
-            given[key.strip()] = parse_value(key.strip(), text, dict(fields[key.strip()].metadata))
+    given = parse_pairs(config_cls, pairs)
     notes = []
     for (key, value), settings in presets_of(config_cls).items():
         if given.get(key, dataclasses.MISSING) != value:
